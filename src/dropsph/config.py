@@ -1,0 +1,196 @@
+"""Case files: a declarative, validated configuration (TOML), every parameter once with its unit.
+
+Unknown keys, wrong types and impossible values are rejected with a message naming the key.
+Keys carry their SI unit in the name (``_K``, ``_m``, ``_s``, ``_Pa``, ...).
+"""
+
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+from typing import Literal, Optional
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+
+class _Section(BaseModel):
+    model_config = ConfigDict(extra="forbid", validate_assignment=True)
+
+
+class Geometry(_Section):
+    """What is simulated: a droplet (sphere) or a flat basin (semi-infinite slab)."""
+
+    kind: Literal["droplet", "basin"] = "droplet"
+    radius_m: float = Field(0.7e-3, gt=0, lt=0.1, description="initial droplet radius, m")
+    particles_per_radius: float = Field(10.0, ge=3, le=80, description="droplet resolution, spacings per radius")
+    symmetry: Literal["octant", "full"] = Field("octant", description="octant with three mirror planes, or the full sphere")
+    depth_m: float = Field(10e-3, gt=0, lt=1.0, description="basin depth (adiabatic bottom), m")
+    spacing_m: float = Field(0.25e-3, gt=0, lt=0.01, description="basin particle spacing, m")
+    width_spacings: int = Field(4, ge=4, le=64, description="basin column width in spacings (periodic sideways)")
+
+
+class Initial(_Section):
+    temperature_K: float = Field(313.15, gt=0, description="initial liquid temperature, K")
+
+
+class Gas(_Section):
+    temperature_K: float = Field(373.15, gt=0, description="gas temperature far from the surface, K")
+    relative_humidity: float = Field(0.5, ge=0, le=1, description="relative humidity of the gas, 0-1")
+    pressure_Pa: float = Field(101325.0, gt=0, description="gas pressure, Pa")
+    velocity_m_s: float = Field(0.0, ge=0, description="gas speed relative to the droplet, m/s")
+
+
+class Transfer(_Section):
+    """Heat and mass transfer to the gas (eq 14, 15)."""
+
+    mode: Literal["correlation", "given"] = Field("correlation", description="Ranz-Marshall, or alpha/beta given")
+    alpha_W_m2K: float = Field(0.0, ge=0, description="heat transfer coefficient when mode = given, W/(m^2 K)")
+    beta_m_s: float = Field(0.0, ge=0, description="mass transfer coefficient when mode = given, m/s")
+    heat: bool = Field(True, description="heat transfer to the gas on/off")
+    mass: bool = Field(True, description="evaporation on/off")
+    latent_heat: bool = Field(True, description="latent heat of evaporation on/off")
+    stefan: bool = Field(False, description="Stefan-flow corrections on/off")
+
+
+class VapourPressure(_Section):
+    model: Literal["antoine", "iapws"] = Field("antoine", description="pure-liquid vapour pressure model")
+    antoine_A: float = Field(4.6543, description="Antoine A, log10(p/bar) = A - B/(T + C)")
+    antoine_B: float = Field(1435.264, description="Antoine B, K")
+    antoine_C: float = Field(-64.848, description="Antoine C, K")
+    mole_fraction: float = Field(1.0, gt=0, le=1, description="solvent mole fraction (Raoult's law), 1 = pure")
+
+
+class Liquid(_Section):
+    reference_temperature_K: Optional[float] = Field(None, gt=0, description="temperature of the constant liquid properties, K; default: mean of initial and gas temperature")
+
+
+class Conduction(_Section):
+    enabled: bool = Field(True, description="heat conduction inside the liquid on/off")
+    scheme: Literal["explicit", "implicit"] = Field("implicit", description="time integration of conduction")
+
+
+class Numerics(_Section):
+    cutoff_spacings: float = Field(3.1, ge=2.0, le=5.0, description="kernel cut-off radius in particle spacings")
+    dt_max_s: float = Field(0.05, gt=0, description="largest time step, s")
+    explicit_safety: float = Field(0.1, gt=0, le=0.5, description="safety factor of the explicit conduction limit")
+    max_mass_change: float = Field(0.05, gt=0, le=0.5, description="largest mass fraction a particle loses per step")
+
+
+class Reference(_Section):
+    cells: int = Field(60, ge=5, le=2000, description="finite volumes of the 1-D model")
+    stretch: float = Field(8.0, ge=1, le=100, description="inner/outer cell width ratio of the 1-D grid")
+
+
+class Run(_Section):
+    t_end_s: float = Field(10.0, gt=0, description="simulated time, s")
+    output_interval_s: float = Field(0.1, gt=0, description="time between history rows and snapshots, s")
+    snapshot_every: int = Field(10, ge=1, description="write a snapshot every this many history rows")
+    stop_radius_fraction: float = Field(0.2, ge=0, lt=1, description="stop a droplet run when R/R0 falls below this")
+
+
+class Case(_Section):
+    """A complete run description."""
+
+    name: str = "custom"
+    description: str = ""
+    model: Literal["sph", "reference1d"] = "sph"
+    geometry: Geometry = Geometry()
+    initial: Initial = Initial()
+    gas: Gas = Gas()
+    transfer: Transfer = Transfer()
+    vapour_pressure: VapourPressure = VapourPressure()
+    liquid: Liquid = Liquid()
+    conduction: Conduction = Conduction()
+    numerics: Numerics = Numerics()
+    reference1d: Reference = Reference()
+    run: Run = Run()
+
+    @model_validator(mode="after")
+    def _physical(self):
+        if self.transfer.mode == "given" and (self.transfer.heat and self.transfer.alpha_W_m2K <= 0):
+            raise ValueError("transfer.alpha_W_m2K: must be > 0 when transfer.mode = 'given' and heat is on")
+        if self.transfer.mode == "given" and (self.transfer.mass and self.transfer.beta_m_s <= 0):
+            raise ValueError("transfer.beta_m_s: must be > 0 when transfer.mode = 'given' and mass is on")
+        if self.geometry.kind == "basin" and self.transfer.mode != "given":
+            raise ValueError("transfer.mode: a basin needs 'given' coefficients (the correlations are for spheres)")
+        if self.run.output_interval_s > self.run.t_end_s:
+            raise ValueError("run.output_interval_s: must not exceed run.t_end_s")
+        return self
+
+
+class CaseError(ValueError):
+    """A case file or override that cannot be used; the message names the key."""
+
+
+def _format(err: ValidationError) -> str:
+    e = err.errors()[0]
+    loc = ".".join(str(p) for p in e["loc"])
+    msg = e["msg"].removeprefix("Value error, ")
+    if e["type"] == "extra_forbidden":
+        return f"unknown key '{loc}'"
+    return f"{loc}: {msg}" if loc else msg
+
+
+def validate(data: dict) -> Case:
+    """Validate a nested dict into a :class:`Case`; raises :class:`CaseError` with a one-line message."""
+    try:
+        return Case.model_validate(data)
+    except ValidationError as err:
+        raise CaseError(_format(err)) from None
+
+
+def load(path: str | Path) -> dict:
+    """Read a TOML case file into a dict (not yet validated)."""
+    try:
+        with open(path, "rb") as f:
+            return tomllib.load(f)
+    except FileNotFoundError:
+        raise CaseError(f"case file not found: {path}") from None
+    except tomllib.TOMLDecodeError as err:
+        raise CaseError(f"{path}: not valid TOML ({err})") from None
+
+
+def apply_override(data: dict, assignment: str) -> dict:
+    """Apply one ``key.sub=value`` override (value parsed as a TOML literal, else a string)."""
+    if "=" not in assignment:
+        raise CaseError(f"override '{assignment}' is not of the form key=value")
+    key, raw = assignment.split("=", 1)
+    key = key.strip()
+    try:
+        value = tomllib.loads(f"v = {raw.strip()}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = raw.strip()
+    node = data
+    parts = key.split(".")
+    for part in parts[:-1]:
+        nxt = node.setdefault(part, {})
+        if not isinstance(nxt, dict):
+            raise CaseError(f"unknown key '{key}'")
+        node = nxt
+    node[parts[-1]] = value
+    return data
+
+
+def to_toml(case: Case) -> str:
+    """Write the fully resolved case as TOML text."""
+    data = case.model_dump()
+    lines = []
+    for key, value in data.items():
+        if not isinstance(value, dict):
+            lines.append(f"{key} = {_toml_value(value)}")
+    for key, value in data.items():
+        if isinstance(value, dict):
+            lines.append(f"\n[{key}]")
+            for k, v in value.items():
+                if v is not None:
+                    lines.append(f"{k} = {_toml_value(v)}")
+    return "\n".join(lines) + "\n"
+
+
+def _toml_value(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, (int, float)):
+        return repr(v)
+    s = str(v).replace("\\", "\\\\").replace('"', '\\"')
+    return f'"{s}"'

@@ -1,0 +1,253 @@
+"""Fixed-radius neighbour search with cell-linked lists, plus mirror and periodic ghosts.
+
+Conventions used across dropsph: for a pair ``(i, j)``, ``x_ij = x_i - x_j``,
+``r_ij = |x_ij|``, ``e_ij = x_ij / r_ij`` and ``dW_ij = dW/dr (r_ij)``, so that
+``grad_i W_ij = e_ij dW_ij`` (paper eq 6).
+
+Neighbours are found in O(N) with a cell-linked list of cell size ``>= r_cut``.  Symmetry
+planes and periodic directions are handled with ghost particles: copies of real particles
+within ``r_cut`` of a boundary, placed on the other side.  A ghost carries the index of its
+source particle and a sign per axis (-1 where it was mirrored), so scalar fields are read
+from the source and vector fields flip the mirrored components.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numba import njit, prange
+
+from .kernels import _dwdr, _w
+
+
+@dataclass(frozen=True)
+class Boundaries:
+    """Symmetry planes and periodic directions of a domain.
+
+    ``mirror``: tuples ``(axis, position_m)`` of symmetry planes; particles must lie on one side.
+    ``periodic``: tuples ``(axis, lo_m, hi_m)``; the period is ``hi - lo``.
+    """
+
+    mirror: tuple[tuple[int, float], ...] = ()
+    periodic: tuple[tuple[int, float, float], ...] = ()
+
+
+@dataclass
+class Ghosts:
+    """Real particles followed by ghosts: ``x`` (M, dim) m, ``source`` (M,), ``sign`` (M, dim)."""
+
+    x: np.ndarray
+    source: np.ndarray
+    sign: np.ndarray
+    n_real: int
+
+
+def make_ghosts(x: np.ndarray, boundaries: Boundaries, r_cut: float) -> Ghosts:
+    """Append mirror and periodic ghost particles within ``r_cut`` [m] of each boundary.
+
+    Boundaries are applied one after another to the real particles and the ghosts made so
+    far, so corners (e.g. the three planes of an octant) get all their images.
+    """
+    x = np.ascontiguousarray(x, dtype=float)
+    n, dim = x.shape
+    xs = x.copy()
+    src = np.arange(n, dtype=np.int64)
+    sgn = np.ones((n, dim))
+    for axis, pos in boundaries.mirror:
+        if not 0 <= axis < dim:
+            raise ValueError(f"mirror axis {axis} outside 0..{dim - 1}")
+        near = np.abs(xs[:, axis] - pos) < r_cut
+        g = xs[near].copy()
+        g[:, axis] = 2.0 * pos - g[:, axis]
+        gs = sgn[near].copy()
+        gs[:, axis] *= -1.0
+        xs, src, sgn = np.vstack([xs, g]), np.concatenate([src, src[near]]), np.vstack([sgn, gs])
+    for axis, lo, hi in boundaries.periodic:
+        if not 0 <= axis < dim:
+            raise ValueError(f"periodic axis {axis} outside 0..{dim - 1}")
+        length = hi - lo
+        if length < r_cut:
+            raise ValueError(f"periodic length {length} m along axis {axis} is below the cut-off {r_cut} m")
+        lo_near = xs[:, axis] - lo < r_cut
+        hi_near = hi - xs[:, axis] < r_cut
+        g_lo, g_hi = xs[lo_near].copy(), xs[hi_near].copy()
+        g_lo[:, axis] += length
+        g_hi[:, axis] -= length
+        xs = np.vstack([xs, g_lo, g_hi])
+        src = np.concatenate([src, src[lo_near], src[hi_near]])
+        sgn = np.vstack([sgn, sgn[lo_near], sgn[hi_near]])
+    return Ghosts(x=xs, source=src, sign=sgn, n_real=n)
+
+
+@njit(cache=True)
+def _cell_grid(x3, r_cut, n):
+    lo = np.empty(3)
+    hi = np.empty(3)
+    for a in range(3):
+        lo[a] = x3[:, a].min()
+        hi[a] = x3[:, a].max()
+    size = r_cut
+    # Enlarge cells when the box is sparse, so the cell array stays O(N).
+    while True:
+        nc = np.empty(3, dtype=np.int64)
+        total = 1
+        for a in range(3):
+            nc[a] = int((hi[a] - lo[a]) / size) + 1
+            total *= nc[a]
+        if total <= 8 * n + 64:
+            break
+        size *= 1.5
+    return lo, size, nc
+
+
+@njit(cache=True)
+def _cell_of(xa, lo, size, nc):
+    c = int((xa - lo) / size)
+    if c < 0:
+        c = 0
+    if c >= nc:
+        c = nc - 1
+    return c
+
+
+@njit(cache=True)
+def _bin(x3, lo, size, nc):
+    m = x3.shape[0]
+    keys = np.empty(m, dtype=np.int64)
+    for k in range(m):
+        cx = _cell_of(x3[k, 0], lo[0], size, nc[0])
+        cy = _cell_of(x3[k, 1], lo[1], size, nc[1])
+        cz = _cell_of(x3[k, 2], lo[2], size, nc[2])
+        keys[k] = (cx * nc[1] + cy) * nc[2] + cz
+    order = np.argsort(keys, kind="mergesort")
+    ncell = nc[0] * nc[1] * nc[2]
+    start = np.zeros(ncell + 1, dtype=np.int64)
+    for k in range(m):
+        start[keys[k] + 1] += 1
+    for c in range(ncell):
+        start[c + 1] += start[c]
+    return order, start
+
+
+@njit(cache=True, parallel=True)
+def _search(x3, n_query, r_cut, lo, size, nc, order, start, fill, indptr, out_j):
+    r2max = r_cut * r_cut
+    for i in prange(n_query):
+        cx = _cell_of(x3[i, 0], lo[0], size, nc[0])
+        cy = _cell_of(x3[i, 1], lo[1], size, nc[1])
+        cz = _cell_of(x3[i, 2], lo[2], size, nc[2])
+        cnt = 0
+        pos = indptr[i] if fill else 0
+        for ax in range(max(cx - 1, 0), min(cx + 2, nc[0])):
+            for ay in range(max(cy - 1, 0), min(cy + 2, nc[1])):
+                for az in range(max(cz - 1, 0), min(cz + 2, nc[2])):
+                    c = (ax * nc[1] + ay) * nc[2] + az
+                    for s in range(start[c], start[c + 1]):
+                        j = order[s]
+                        if j == i:
+                            continue
+                        d0 = x3[i, 0] - x3[j, 0]
+                        d1 = x3[i, 1] - x3[j, 1]
+                        d2 = x3[i, 2] - x3[j, 2]
+                        if d0 * d0 + d1 * d1 + d2 * d2 < r2max:
+                            if fill:
+                                out_j[pos + cnt] = j
+                            cnt += 1
+        if not fill:
+            indptr[i + 1] = cnt
+
+
+def neighbour_lists(x: np.ndarray, r_cut: float, n_query: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """CSR neighbour lists: for each of the first ``n_query`` points, all other points within ``r_cut``.
+
+    ``x`` has shape (M, dim) in metres.  Returns ``(indptr, j)``; the neighbours of point ``i``
+    are ``j[indptr[i]:indptr[i + 1]]`` (indices into ``x``, excluding ``i`` itself).
+    """
+    x = np.asarray(x, dtype=float)
+    m, dim = x.shape
+    nq = m if n_query is None else int(n_query)
+    x3 = np.zeros((m, 3))
+    x3[:, :dim] = x
+    if m == 0:
+        return np.zeros(nq + 1, dtype=np.int64), np.zeros(0, dtype=np.int64)
+    lo, size, nc = _cell_grid(x3, float(r_cut), m)
+    order, start = _bin(x3, lo, size, nc)
+    indptr = np.zeros(nq + 1, dtype=np.int64)
+    dummy = np.zeros(0, dtype=np.int64)
+    _search(x3, nq, float(r_cut), lo, size, nc, order, start, False, indptr, dummy)
+    np.cumsum(indptr, out=indptr)
+    out = np.empty(indptr[-1], dtype=np.int64)
+    _search(x3, nq, float(r_cut), lo, size, nc, order, start, True, indptr, out)
+    return indptr, out
+
+
+@njit(cache=True, parallel=True)
+def _pair_geometry(x, xall, indptr, jext, h, dim, xij, r, w, dwdr):
+    n = indptr.shape[0] - 1
+    for i in prange(n):
+        for k in range(indptr[i], indptr[i + 1]):
+            j = jext[k]
+            s = 0.0
+            for a in range(dim):
+                d = x[i, a] - xall[j, a]
+                xij[k, a] = d
+                s += d * d
+            rr = np.sqrt(s)
+            r[k] = rr
+            w[k] = _w(rr, h, dim)
+            dwdr[k] = _dwdr(rr, h, dim)
+
+
+@dataclass
+class PairList:
+    """Neighbour pairs of the real particles in CSR form, with their geometry.
+
+    ``indptr`` (N+1,); per pair: ``j`` source index (N-range), ``jext`` index into the
+    ghost-extended set, ``sign`` (nnz, dim) mirror signs of ``j``, ``xij`` (nnz, dim) m,
+    ``r`` (nnz,) m, ``w`` (nnz,) m^-dim, ``dwdr`` (nnz,) m^-(dim+1).  ``h`` m, ``dim``.
+    """
+
+    indptr: np.ndarray
+    j: np.ndarray
+    jext: np.ndarray
+    sign: np.ndarray
+    xij: np.ndarray
+    r: np.ndarray
+    w: np.ndarray
+    dwdr: np.ndarray
+    h: float
+    dim: int
+    i: np.ndarray = field(default=None)
+
+    def __post_init__(self):
+        if self.i is None:
+            self.i = np.repeat(np.arange(self.indptr.size - 1), np.diff(self.indptr))
+
+    @property
+    def n(self) -> int:
+        return self.indptr.size - 1
+
+
+def build_pairs(x: np.ndarray, h: float, boundaries: Boundaries = Boundaries(), active: np.ndarray | None = None) -> PairList:
+    """All pairs within ``2 h`` among the particles at ``x`` (N, dim) [m], with ghosts of ``boundaries``.
+
+    ``active`` (N,) bool excludes particles (e.g. removed ones) from every pair; the pair list
+    keeps one (then empty) row per particle so that indices stay stable.
+    """
+    x = np.ascontiguousarray(x, dtype=float)
+    n, dim = x.shape
+    g = make_ghosts(x, boundaries, 2.0 * h)
+    indptr, jext = neighbour_lists(g.x, 2.0 * h, n)
+    if active is not None and not np.all(active):
+        rows = np.repeat(np.arange(n), np.diff(indptr))
+        keep = active[rows] & active[g.source[jext]]
+        jext = jext[keep]
+        indptr = np.concatenate([[0], np.cumsum(np.bincount(rows[keep], minlength=n))]).astype(np.int64)
+    nnz = jext.size
+    xij = np.empty((nnz, dim))
+    r = np.empty(nnz)
+    w = np.empty(nnz)
+    dwdr = np.empty(nnz)
+    _pair_geometry(x, g.x, indptr, jext, float(h), dim, xij, r, w, dwdr)
+    return PairList(indptr=indptr, j=g.source[jext], jext=jext, sign=g.sign[jext], xij=xij, r=r, w=w, dwdr=dwdr, h=float(h), dim=dim)

@@ -1,0 +1,162 @@
+"""SPH sums over a :class:`~dropsph.neighbours.PairList` (paper eq 4-7, 9, 11, 13).
+
+All functions take per-particle arrays of length N (the real particles) and return arrays
+of the same length; neighbour values are read from each pair's source particle, so mirror
+and periodic ghosts are included automatically.  Volumes are ``V = m / rho`` [m^dim].
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+from .kernels import _w
+from .neighbours import PairList
+
+
+@njit(cache=True, parallel=True)
+def _density(m, indptr, j, w, w0):
+    n = indptr.size - 1
+    out = np.empty(n)
+    for i in prange(n):
+        s = m[i] * w0
+        for k in range(indptr[i], indptr[i + 1]):
+            s += m[j[k]] * w[k]
+        out[i] = s
+    return out
+
+
+def density_summation(m: np.ndarray, pairs: PairList) -> np.ndarray:
+    """Density by summation, eq 9: ``rho_i = sum_j m_j W_ij`` (self term included); kg m^-dim."""
+    w0 = _w(0.0, pairs.h, pairs.dim)
+    return _density(np.asarray(m, float), pairs.indptr, pairs.j, pairs.w, w0)
+
+
+@njit(cache=True, parallel=True)
+def _gradient(f, vol, indptr, j, xij, r, dwdr, difference):
+    n = indptr.size - 1
+    dim = xij.shape[1]
+    out = np.zeros((n, dim))
+    for i in prange(n):
+        for k in range(indptr[i], indptr[i + 1]):
+            if r[k] <= 0.0:
+                continue
+            fj = f[j[k]] - f[i] if difference else f[j[k]]
+            c = vol[j[k]] * fj * dwdr[k] / r[k]
+            for a in range(dim):
+                out[i, a] += c * xij[k, a]
+    return out
+
+
+@njit(cache=True, parallel=True)
+def _correction_matrices(vol, indptr, j, xij, r, dwdr):
+    n = indptr.size - 1
+    dim = xij.shape[1]
+    out = np.zeros((n, dim, dim))
+    for i in prange(n):
+        a_mat = np.zeros((dim, dim))
+        for k in range(indptr[i], indptr[i + 1]):
+            if r[k] <= 0.0:
+                continue
+            c = vol[j[k]] * dwdr[k] / r[k]
+            for a in range(dim):
+                for b in range(dim):
+                    # sum_j V_j (x_j - x_i)_a (grad_i W_ij)_b
+                    a_mat[a, b] -= c * xij[k, a] * xij[k, b]
+        if abs(np.linalg.det(a_mat)) > 1e-12 * max(1.0, np.abs(a_mat).max() ** dim):
+            out[i] = np.linalg.inv(a_mat)
+        else:
+            for a in range(dim):
+                out[i, a, a] = 1.0
+    return out
+
+
+def gradient(f: np.ndarray, vol: np.ndarray, pairs: PairList, form: str = "difference") -> np.ndarray:
+    """SPH gradient of the scalar ``f`` (N,), returns (N, dim) in [f] m^-1.
+
+    ``form="plain"``: eq 5, ``sum_j V_j f_j grad_i W_ij``.
+    ``form="difference"`` (default): ``sum_j V_j (f_j - f_i) grad_i W_ij``, which vanishes for
+    constant ``f`` also near a truncated support.
+    ``form="corrected"``: the difference form multiplied by the kernel correction matrix
+    ``L_i = [sum_j V_j (x_j - x_i) (x) grad_i W_ij]^-1`` (Bonet & Lok 1999, paper ref [20]);
+    exact for linear fields on any particle set.
+    """
+    f = np.asarray(f, float)
+    vol = np.asarray(vol, float)
+    if form not in ("plain", "difference", "corrected"):
+        raise ValueError(f"unknown gradient form {form!r}")
+    g = _gradient(f, vol, pairs.indptr, pairs.j, pairs.xij, pairs.r, pairs.dwdr, form != "plain")
+    if form == "corrected":
+        corr = _correction_matrices(vol, pairs.indptr, pairs.j, pairs.xij, pairs.r, pairs.dwdr)
+        g = np.einsum("nab,nb->na", corr, g)
+    return g
+
+
+@njit(cache=True, parallel=True)
+def _laplacian(f, vol, indptr, j, r, dwdr, normalise, dim):
+    n = indptr.size - 1
+    out = np.zeros(n)
+    for i in prange(n):
+        s = 0.0
+        norm = 0.0
+        for k in range(indptr[i], indptr[i + 1]):
+            if r[k] <= 0.0:
+                continue
+            s += vol[j[k]] * (f[i] - f[j[k]]) / r[k] * dwdr[k]
+            norm += vol[j[k]] * r[k] * dwdr[k]
+        s *= 2.0
+        if normalise and norm != 0.0:
+            s *= -dim / norm
+        out[i] = s
+    return out
+
+
+def laplacian(f: np.ndarray, vol: np.ndarray, pairs: PairList, normalise: bool = False) -> np.ndarray:
+    """SPH Laplacian, eq 7: ``2 sum_j V_j (f_i - f_j) / r_ij dW_ij``; returns [f] m^-2.
+
+    ``normalise=True`` divides by the discrete value of ``-sum_j V_j r_ij dW_ij / dim`` (which
+    is 1 in the continuum), so the operator is exact for quadratic fields on a full support.
+    """
+    return _laplacian(np.asarray(f, float), np.asarray(vol, float), pairs.indptr, pairs.j, pairs.r, pairs.dwdr, normalise, pairs.dim)
+
+
+@njit(cache=True, parallel=True)
+def _diffusion(f, coef, cap, m, rho, indptr, j, r, dwdr):
+    n = indptr.size - 1
+    out = np.zeros(n)
+    for i in prange(n):
+        s = 0.0
+        ci = coef[i]
+        for k in range(indptr[i], indptr[i + 1]):
+            jj = j[k]
+            if r[k] <= 0.0 or m[jj] == 0.0:
+                continue
+            cj = coef[jj]
+            denom = ci + cj
+            if denom <= 0.0:
+                continue
+            hm = 2.0 * ci * cj / denom
+            s += m[jj] / (rho[i] * rho[jj]) * hm * (f[i] - f[jj]) / r[k] * dwdr[k]
+        out[i] = 2.0 * s / cap[i]
+    return out
+
+
+def diffusion_rate(f, coef, capacity, m, rho, pairs: PairList) -> np.ndarray:
+    """Rate ``df_i/dt`` of the diffusion equation in Cleary's form (paper eq 11, 16).
+
+    ``df_i/dt = (2 / C_i) sum_j m_j / (rho_i rho_j) * (2 k_i k_j / (k_i + k_j)) (f_i - f_j) / r_ij dW_ij``
+
+    with the harmonic mean of the coefficient ``k`` (thermal conductivity W m^-1 K^-1 for
+    heat, with ``C = c_p`` J kg^-1 K^-1; or ``rho D`` with ``C = 1`` for Fickian diffusion).
+    Arrays (N,); ``m`` kg, ``rho`` kg m^-dim.  Particles of zero mass take no part as sources.
+    """
+    return _diffusion(np.asarray(f, float), np.asarray(coef, float), np.asarray(capacity, float),
+                      np.asarray(m, float), np.asarray(rho, float), pairs.indptr, pairs.j, pairs.r, pairs.dwdr)
+
+
+def colour_gradient(colour: np.ndarray, vol: np.ndarray, pairs: PairList) -> np.ndarray:
+    """Colour gradient of CSF (Brackbill et al., paper eq 13 after Morris): ``sum_j V_j c_j grad_i W_ij``.
+
+    ``colour`` (N,) is 1 for condensed particles (liquid and solid) and 0 otherwise; returns (N, dim) m^-1.
+    """
+    return gradient(colour, vol, pairs, form="plain")

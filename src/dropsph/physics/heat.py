@@ -1,0 +1,48 @@
+"""Heat conduction between particles (paper eq 11), explicit rate and implicit matrix.
+
+    dT_i/dt = (2 / c_i) sum_j m_j / (rho_i rho_j) * 2 lambda_i lambda_j / (lambda_i + lambda_j) * (T_i - T_j) / r_ij dW_ij
+
+(Cleary 1998, paper ref [8]); harmonic-mean conductivity so that an insulating particle
+(lambda = 0) passes no heat.  Multiplied by ``m_i c_i`` the pair terms are antisymmetric, so the
+scheme conserves energy to round-off.  Units: T K, lambda W m^-1 K^-1, c J kg^-1 K^-1, m kg,
+rho kg m^-3, t s.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+
+from ..neighbours import PairList
+from ..operators import diffusion_rate
+
+
+def conduction_rate(T, conductivity, heat_capacity, m, rho, pairs: PairList) -> np.ndarray:
+    """``dT/dt`` [K/s] from eq 11 for every particle (N,)."""
+    return diffusion_rate(T, conductivity, heat_capacity, m, rho, pairs)
+
+
+def conduction_matrix(conductivity, heat_capacity, m, rho, pairs: PairList) -> sp.csr_matrix:
+    """Sparse ``L`` with ``dT/dt = -L T`` equal to eq 11 (for backward-Euler steps), 1/s."""
+    n = pairs.n
+    i, j = pairs.i, pairs.j
+    lam_i, lam_j = conductivity[i], conductivity[j]
+    denom = lam_i + lam_j
+    hm = np.divide(2.0 * lam_i * lam_j, denom, out=np.zeros_like(denom), where=denom > 0)
+    r = np.where(pairs.r > 0, pairs.r, np.inf)
+    c = 2.0 / heat_capacity[i] * m[j] / (rho[i] * rho[j]) * hm * pairs.dwdr / r  # <= 0
+    off = i != j
+    c = np.where(off, c, 0.0)
+    diag = -np.bincount(i, weights=c, minlength=n)
+    rows = np.concatenate([i[off], np.arange(n)])
+    cols = np.concatenate([j[off], np.arange(n)])
+    vals = np.concatenate([c[off], diag])
+    return sp.csr_matrix((vals, (rows, cols)), shape=(n, n))
+
+
+def max_explicit_dt(conductivity, heat_capacity, rho, h: float, safety: float = 0.1) -> float:
+    """Stable explicit step ``safety * rho c h^2 / lambda`` [s] (Cleary & Monaghan 1999)."""
+    lam = np.max(conductivity)
+    if lam <= 0:
+        return np.inf
+    return float(safety * np.min(rho * heat_capacity) * h * h / lam)

@@ -1,0 +1,106 @@
+"""Thermophysical properties of water and air (SI units), from CoolProp.
+
+Liquid properties are evaluated once at a reference temperature (the paper's model keeps
+``c_p`` constant, eq 11); the saturation pressure and latent heat of water are tabulated from
+CoolProp (IAPWS-95) once and interpolated, so they are cheap on particle arrays.  The vapour
+diffusivity in air follows Marrero & Mason (1972), J. Phys. Chem. Ref. Data 1, 3:
+``D = 1.87e-10 T^2.072 / (p / 1 atm)`` m^2 s^-1 (280-450 K).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+from CoolProp.CoolProp import PropsSI
+from scipy.interpolate import CubicSpline
+
+R_GAS = 8.314462618  # J mol^-1 K^-1
+MW_WATER = 0.018015268  # kg mol^-1
+MW_AIR = 0.02896546  # kg mol^-1
+P_ATM = 101325.0  # Pa
+T_TABLE_MIN, T_TABLE_MAX = 273.16, 420.0  # K, range of the saturation tables
+
+
+@dataclass(frozen=True)
+class LiquidProperties:
+    """Constant liquid properties: density kg/m^3, heat capacity J/(kg K), conductivity W/(m K), molar mass kg/mol."""
+
+    density: float
+    heat_capacity: float
+    conductivity: float
+    molar_mass: float = MW_WATER
+
+
+@dataclass(frozen=True)
+class GasProperties:
+    """Gas properties at one state: density kg/m^3, c_p J/(kg K), conductivity W/(m K),
+    viscosity Pa s, vapour diffusivity m^2/s, vapour heat capacity J/(kg K)."""
+
+    density: float
+    heat_capacity: float
+    conductivity: float
+    viscosity: float
+    diffusivity: float
+    vapour_heat_capacity: float
+
+
+@lru_cache(maxsize=256)
+def water_liquid(T_K: float, p_Pa: float = P_ATM) -> LiquidProperties:
+    """Liquid water at ``T_K`` [K] (kept below the boiling point at ``p_Pa``) from CoolProp."""
+    T = min(float(T_K), PropsSI("T", "P", p_Pa, "Q", 0, "Water") - 0.01)
+    return LiquidProperties(
+        density=PropsSI("D", "T", T, "P", p_Pa, "Water"),
+        heat_capacity=PropsSI("C", "T", T, "P", p_Pa, "Water"),
+        conductivity=PropsSI("L", "T", T, "P", p_Pa, "Water"),
+    )
+
+
+@lru_cache(maxsize=4096)
+def _air_cached(T_key: float, p_key: float) -> GasProperties:
+    T, p = T_key, p_key
+    tv = min(T, PropsSI("T", "P", max(p * 0.02, 700.0), "Q", 1, "Water") + 1e-3)
+    return GasProperties(
+        density=PropsSI("D", "T", T, "P", p, "Air"),
+        heat_capacity=PropsSI("C", "T", T, "P", p, "Air"),
+        conductivity=PropsSI("L", "T", T, "P", p, "Air"),
+        viscosity=PropsSI("V", "T", T, "P", p, "Air"),
+        diffusivity=vapour_diffusivity(T, p),
+        vapour_heat_capacity=PropsSI("C", "T", max(T, tv), "P", max(p * 0.02, 700.0), "Water"),
+    )
+
+
+def air(T_K: float, p_Pa: float = P_ATM) -> GasProperties:
+    """Dry-air properties (CoolProp pseudo-pure air) at ``T_K`` [K], ``p_Pa`` [Pa]; cached to 0.01 K."""
+    return _air_cached(round(float(T_K), 2), round(float(p_Pa), 0))
+
+
+def vapour_diffusivity(T_K, p_Pa=P_ATM):
+    """Binary diffusivity of water vapour in air [m^2/s], Marrero & Mason (1972)."""
+    return 1.87e-10 * np.asarray(T_K, float) ** 2.072 / (np.asarray(p_Pa, float) / P_ATM)
+
+
+@lru_cache(maxsize=1)
+def _saturation_tables():
+    T = np.linspace(T_TABLE_MIN, T_TABLE_MAX, 300)
+    p = np.array([PropsSI("P", "T", t, "Q", 0, "Water") for t in T])
+    hv = np.array([PropsSI("H", "T", t, "Q", 1, "Water") - PropsSI("H", "T", t, "Q", 0, "Water") for t in T])
+    return CubicSpline(T, np.log(p)), CubicSpline(T, hv)
+
+
+def saturation_pressure_iapws(T_K):
+    """Saturation pressure of water [Pa] (IAPWS-95 via CoolProp, spline in log p; 273.16-420 K)."""
+    T = np.clip(np.asarray(T_K, float), T_TABLE_MIN, T_TABLE_MAX)
+    return np.exp(_saturation_tables()[0](T))
+
+
+def latent_heat(T_K):
+    """Latent heat of vaporisation of water [J/kg] at ``T_K`` [K] (IAPWS-95 via CoolProp)."""
+    T = np.clip(np.asarray(T_K, float), T_TABLE_MIN, T_TABLE_MAX)
+    return _saturation_tables()[1](T)
+
+
+def boiling_point(p_Pa: float = P_ATM) -> float:
+    """Saturation temperature of water at ``p_Pa`` [K]."""
+    return float(PropsSI("T", "P", p_Pa, "Q", 0, "Water"))

@@ -1,0 +1,245 @@
+"""SPH time loop for heat and mass transfer of fixed particles (paper Figure 1 setting).
+
+One step, in this fixed order:
+
+1. surface weights ``s_i`` from the colour gradient of the condensed particles (eq 12-13,
+   :mod:`dropsph.physics.surface`), recomputed every step because evaporating particles shrink;
+2. transfer coefficients from the mean surface temperature and the equivalent diameter;
+3. surface fluxes per particle, ``q''(T_i)`` and ``m''(T_i)`` (eq 14 with latent heat, eq 15);
+4. temperatures: conduction (eq 11) plus ``s_i q''_i / (rho_i c_i)``, explicit (forward Euler)
+   or implicit (backward Euler for conduction, surface flux linearised in T);
+5. masses: ``m_i -= dt V_i s_i m''_i``; a liquid particle whose mass reaches zero is removed
+   (phase REMOVED, mass 0) and the mass it lost is booked as evaporated, so the liquid lost
+   equals the mass evaporated to round-off.
+
+Particles do not move, so the neighbour lists are built once.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.linalg import cg
+
+from .kernels import smoothing_length
+from .neighbours import Boundaries, build_pairs
+from .particles import Particles, Phase
+from .physics.heat import conduction_matrix, conduction_rate, max_explicit_dt
+from .physics.surface import surface_weight
+from .physics.transfer import TransferLaw
+from .properties import LiquidProperties
+
+
+@dataclass
+class Models:
+    """Physical models and numerical settings of an SPH run (SI units).
+
+    ``transfer``: surface law (None switches heat and mass transfer off); ``conduction``: on/off;
+    ``scheme``: ``"explicit"`` or ``"implicit"``; ``dt_max``: largest step s; ``explicit_safety``:
+    factor of the conduction stability limit; ``max_mass_change``: largest fraction of its initial
+    mass a particle may lose in one step; ``cutoff_spacings``: kernel cut-off in spacings.
+    """
+
+    liquid: LiquidProperties
+    transfer: TransferLaw | None = None
+    conduction: bool = True
+    scheme: str = "explicit"
+    dt_max: float = 1.0
+    explicit_safety: float = 0.1
+    max_mass_change: float = 0.05
+    cutoff_spacings: float = 3.1
+
+
+@dataclass
+class State:
+    """Observables after a step (see :meth:`Simulation.observe`)."""
+
+    t: float
+    values: dict = field(default_factory=dict)
+
+
+class Simulation:
+    """Fixed-particle SPH droplet or basin with heat conduction and surface heat and mass transfer.
+
+    ``multiplicity``: how many copies of the particle set the symmetry planes stand for (8 for an
+    octant); ``geometry``: ``"droplet"`` (equivalent radius and Ranz-Marshall diameter from the
+    liquid volume) or ``"basin"`` (flat; ``surface_area`` m^2 of the simulated column).
+    """
+
+    def __init__(self, particles: Particles, models: Models, boundaries: Boundaries = Boundaries(),
+                 multiplicity: int = 1, geometry: str = "droplet", surface_area: float | None = None):
+        if geometry not in ("droplet", "basin"):
+            raise ValueError(f"geometry must be 'droplet' or 'basin', got {geometry!r}")
+        if models.scheme not in ("explicit", "implicit"):
+            raise ValueError(f"scheme must be 'explicit' or 'implicit', got {models.scheme!r}")
+        self.p = particles
+        self.models = models
+        self.boundaries = boundaries
+        self.multiplicity = multiplicity
+        self.geometry = geometry
+        self.surface_area = surface_area
+        self.t = 0.0
+        self.steps = 0
+        self.evaporated_mass = 0.0  # kg, of the simulated particles (times multiplicity in observe)
+        self.h = smoothing_length(particles.spacing, models.cutoff_spacings)
+        self.pairs = build_pairs(particles.x, self.h, boundaries)
+        liq = models.liquid
+        self.heat_capacity = np.full(particles.n, liq.heat_capacity)
+        self.conductivity = np.full(particles.n, liq.conductivity if models.conduction else 0.0)
+        self.m0 = particles.m.copy()
+        self._surface = None
+        self._rates = None
+
+    # --- geometry -------------------------------------------------------------------------
+    def liquid_volume(self) -> float:
+        p = self.p
+        return float(np.sum(p.volume[p.liquid])) * self.multiplicity
+
+    def equivalent_radius(self) -> float:
+        """Radius of the sphere (disc in 2-D) of the liquid volume [m]; NaN for a basin."""
+        if self.geometry != "droplet":
+            return float("nan")
+        v = self.liquid_volume()
+        if self.p.dim == 3:
+            return (3.0 * v / (4.0 * np.pi)) ** (1.0 / 3.0)
+        return np.sqrt(v / np.pi) if self.p.dim == 2 else 0.5 * v
+
+    def surface(self):
+        """Effective surface area of each particle, ``A_i = V_i s_i`` (N,) [m^2] (eq 12-13).
+
+        The colour volume is capped at the initial volume: a fixed particle that gains mass by
+        condensation does not gain surface.
+        """
+        if self._surface is None:
+            p = self.p
+            vol_colour = np.minimum(p.m, self.m0) / p.rho
+            s, _ = surface_weight(p.x, vol_colour, p.condensed, self.pairs, self.boundaries,
+                                  p.spacing, self.models.cutoff_spacings)
+            self._surface = np.where(p.liquid, s * vol_colour, 0.0)
+        return self._surface
+
+    def surface_area(self) -> float:
+        """Total effective liquid surface area [m^2] (times the symmetry multiplicity)."""
+        return float(np.sum(self.surface())) * self.multiplicity
+
+    def surface_temperature(self) -> float:
+        """Area-weighted mean temperature of the surface particles [K]."""
+        a, p = self.surface(), self.p
+        return float(np.sum(a * p.T) / np.sum(a)) if np.sum(a) > 0 else float("nan")
+
+    # --- stepping -------------------------------------------------------------------------
+    def stable_dt(self) -> float:
+        """Largest step [s] allowed by conduction stability (explicit) and the mass-change limit."""
+        m = self.models
+        dt = m.dt_max
+        if m.scheme == "explicit" and m.conduction:
+            dt = min(dt, max_explicit_dt(self.conductivity, self.heat_capacity, self.p.rho, self.h, m.explicit_safety))
+        if m.transfer is not None and m.transfer.mass:
+            loss = np.abs(self._rates_surface()[1])
+            with np.errstate(divide="ignore"):
+                lim = np.where(loss > 0, m.max_mass_change * self.m0 / loss, np.inf)
+            dt = min(dt, float(lim.min()))
+        return dt
+
+    def _rates_surface(self):
+        """Per-particle surface heating [K/s], mass loss rate [kg/s] and its temperature derivative [1/s]."""
+        if self._rates is None:
+            self._rates = self._compute_rates()
+        return self._rates
+
+    def _compute_rates(self):
+        p, m = self.p, self.models
+        n = p.n
+        if m.transfer is None:
+            z = np.zeros(n)
+            return z, z, z
+        area = self.surface()
+        live = area > 0
+        law = m.transfer
+        diameter = 2.0 * self.equivalent_radius() if self.geometry == "droplet" else None
+        alpha, beta = law.coefficients(self.surface_temperature(), diameter)
+        q = np.zeros(n)
+        mdot = np.zeros(n)
+        dq = np.zeros(n)
+        if np.any(live):
+            T = p.T[live]
+            qa, ma = law.fluxes(T, alpha, beta)
+            qb, _ = law.fluxes(T + 1e-3, alpha, beta)
+            mc = p.m[live] * self.heat_capacity[live]
+            q[live] = area[live] * qa / mc
+            dq[live] = area[live] * (qb - qa) / 1e-3 / mc
+            mdot[live] = area[live] * ma
+        self.coefficients = (alpha, beta)
+        return q, mdot, dq
+
+    def step(self, dt: float) -> None:
+        p, m = self.p, self.models
+        heat_src, mdot, dq = self._rates_surface()
+        if m.scheme == "explicit" or not m.conduction:
+            dT = heat_src.copy()
+            if m.conduction:
+                dT += conduction_rate(p.T, self.conductivity, self.heat_capacity, p.m, p.rho, self.pairs)
+            T_new = p.T + dt * dT
+        else:
+            T_new = self._implicit_temperature(dt, heat_src, dq)
+        m_old = p.m.copy()
+        m_new = p.m - dt * mdot
+        gone = p.liquid & (m_new <= 0.0)
+        m_new = np.where(gone, 0.0, m_new)
+        self.evaporated_mass += float(np.sum(m_old - m_new))
+        p.m = m_new
+        p.phase = np.where(gone, np.int8(Phase.REMOVED), p.phase).astype(np.int8)
+        p.T = np.where(p.m > 0, T_new, p.T)
+        self._surface = None
+        self._rates = None
+        self.t += dt
+        self.steps += 1
+
+    def _implicit_temperature(self, dt, heat_src, dq):
+        p = self.p
+        L = conduction_matrix(self.conductivity, self.heat_capacity, p.m, p.rho, self.pairs)
+        alive = p.m > 0
+        # Scale rows by m c so the matrix is symmetric; dead particles keep their temperature.
+        w = np.where(alive, p.m * self.heat_capacity, 1.0)
+        A = sp.diags(w) @ (sp.identity(p.n, format="csr") + dt * L - dt * sp.diags(np.where(alive, dq, 0.0)))
+        A = sp.csr_matrix(A)
+        if not np.all(alive):
+            dead = ~alive
+            keep = sp.diags(alive.astype(float))
+            A = keep @ A @ keep + sp.diags(dead.astype(float) * w)
+        b = w * (p.T + dt * (heat_src - np.where(alive, dq, 0.0) * p.T))
+        diag = A.diagonal()
+        M = sp.diags(1.0 / diag)
+        x, info = cg(A, b, x0=p.T.copy(), rtol=1e-12, atol=0.0, M=M, maxiter=2000)
+        if info != 0:
+            raise RuntimeError(f"implicit conduction solve did not converge at t = {self.t:.6g} s (info {info})")
+        return x
+
+    # --- observables ----------------------------------------------------------------------
+    def observe(self) -> dict:
+        """Headline numbers of the current state (SI units), as in ``history.csv``."""
+        p = self.p
+        liq = p.liquid
+        k = self.multiplicity
+        mass = float(np.sum(p.m[liq])) * k
+        T = p.T[liq]
+        w = p.m[liq]
+        _, mdot, _ = self._rates_surface()
+        out = {
+            "t_s": self.t,
+            "liquid_mass_kg": mass,
+            "equivalent_radius_m": self.equivalent_radius(),
+            "T_min_K": float(T.min()) if T.size else float("nan"),
+            "T_mean_K": float(np.sum(w * T) / np.sum(w)) if T.size else float("nan"),
+            "T_max_K": float(T.max()) if T.size else float("nan"),
+            "T_surface_K": self.surface_temperature(),
+            "evaporation_rate_kg_s": float(np.sum(mdot)) * k,
+            "evaporated_mass_kg": self.evaporated_mass * k,
+            "liquid_particles": int(np.sum(liq)),
+        }
+        if self.geometry == "basin" and self.surface_area:
+            out["evaporated_mass_kg_m2"] = self.evaporated_mass / self.surface_area
+            out["liquid_depth_m"] = float(np.sum(p.volume[liq])) / self.surface_area
+        return out
