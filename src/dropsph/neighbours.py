@@ -228,6 +228,15 @@ class PairList:
     def n(self) -> int:
         return self.indptr.size - 1
 
+    def restrict(self, active: np.ndarray) -> "PairList":
+        """The pairs whose both ends are ``active`` (N,) bool; rows of inactive particles become empty."""
+        keep = active[self.i] & active[self.j]
+        counts = np.bincount(self.i[keep], minlength=self.n)
+        indptr = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+        return PairList(indptr=indptr, j=self.j[keep], jext=self.jext[keep], sign=self.sign[keep],
+                        xij=self.xij[keep], r=self.r[keep], w=self.w[keep], dwdr=self.dwdr[keep],
+                        h=self.h, dim=self.dim, i=self.i[keep])
+
 
 def build_pairs(x: np.ndarray, h: float, boundaries: Boundaries = Boundaries(), active: np.ndarray | None = None) -> PairList:
     """All pairs within ``2 h`` among the particles at ``x`` (N, dim) [m], with ghosts of ``boundaries``.

@@ -57,23 +57,25 @@ def water_liquid(T_K: float, p_Pa: float = P_ATM) -> LiquidProperties:
     )
 
 
-@lru_cache(maxsize=4096)
-def _air_cached(T_key: float, p_key: float) -> GasProperties:
-    T, p = T_key, p_key
-    tv = min(T, PropsSI("T", "P", max(p * 0.02, 700.0), "Q", 1, "Water") + 1e-3)
-    return GasProperties(
-        density=PropsSI("D", "T", T, "P", p, "Air"),
-        heat_capacity=PropsSI("C", "T", T, "P", p, "Air"),
-        conductivity=PropsSI("L", "T", T, "P", p, "Air"),
-        viscosity=PropsSI("V", "T", T, "P", p, "Air"),
-        diffusivity=vapour_diffusivity(T, p),
-        vapour_heat_capacity=PropsSI("C", "T", max(T, tv), "P", max(p * 0.02, 700.0), "Water"),
-    )
+AIR_T_MIN, AIR_T_MAX = 200.0, 600.0  # K, range of the air tables
+
+
+@lru_cache(maxsize=16)
+def _air_tables(p_Pa: float):
+    T = np.linspace(AIR_T_MIN, AIR_T_MAX, 161)
+    cols = [[PropsSI(k, "T", t, "P", p_Pa, "Air") for t in T] for k in ("D", "C", "L", "V")]
+    p_v = max(p_Pa * 0.02, 700.0)  # a low vapour partial pressure: superheated vapour c_p
+    t_sat = PropsSI("T", "P", p_v, "Q", 1, "Water")
+    cols.append([PropsSI("C", "T", max(t, t_sat + 0.5), "P", p_v, "Water") for t in T])
+    return [CubicSpline(T, np.array(c)) for c in cols]
 
 
 def air(T_K: float, p_Pa: float = P_ATM) -> GasProperties:
-    """Dry-air properties (CoolProp pseudo-pure air) at ``T_K`` [K], ``p_Pa`` [Pa]; cached to 0.01 K."""
-    return _air_cached(round(float(T_K), 2), round(float(p_Pa), 0))
+    """Dry-air properties (CoolProp pseudo-pure air, tabulated 200-600 K per pressure) at ``T_K`` [K], ``p_Pa`` [Pa]."""
+    T = float(np.clip(T_K, AIR_T_MIN, AIR_T_MAX))
+    rho, cp, lam, mu, cpv = (float(f(T)) for f in _air_tables(round(float(p_Pa), 0)))
+    return GasProperties(density=rho, heat_capacity=cp, conductivity=lam, viscosity=mu,
+                         diffusivity=float(vapour_diffusivity(T, p_Pa)), vapour_heat_capacity=cpv)
 
 
 def vapour_diffusivity(T_K, p_Pa=P_ATM):

@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.sparse.linalg import cg
+from scipy.sparse.linalg import LinearOperator, cg
 
 from .kernels import smoothing_length
 from .neighbours import Boundaries, build_pairs
@@ -115,8 +115,7 @@ class Simulation:
         if self._surface is None:
             p = self.p
             vol_colour = np.minimum(p.m, self.m0) / p.rho
-            s, _ = surface_weight(p.x, vol_colour, p.condensed, self.pairs, self.boundaries,
-                                  p.spacing, self.models.cutoff_spacings)
+            s, _ = surface_weight(p.x, vol_colour, p.condensed, self.pairs, p.spacing, self.models.cutoff_spacings)
             self._surface = np.where(p.liquid, s * vol_colour, 0.0)
         return self._surface
 
@@ -198,21 +197,20 @@ class Simulation:
         self.steps += 1
 
     def _implicit_temperature(self, dt, heat_src, dq):
+        """Backward Euler for eq 11 with the surface flux linearised: solve ``A T_new = b`` by CG.
+
+        Rows are scaled by ``m_i c_i`` so that ``A`` is symmetric positive definite; particles
+        without mass keep their temperature.
+        """
         p = self.p
-        L = conduction_matrix(self.conductivity, self.heat_capacity, p.m, p.rho, self.pairs)
         alive = p.m > 0
-        # Scale rows by m c so the matrix is symmetric; dead particles keep their temperature.
+        diag, off = conduction_matrix(self.conductivity, self.heat_capacity, p.m, p.rho, self.pairs, alive)
         w = np.where(alive, p.m * self.heat_capacity, 1.0)
-        A = sp.diags(w) @ (sp.identity(p.n, format="csr") + dt * L - dt * sp.diags(np.where(alive, dq, 0.0)))
-        A = sp.csr_matrix(A)
-        if not np.all(alive):
-            dead = ~alive
-            keep = sp.diags(alive.astype(float))
-            A = keep @ A @ keep + sp.diags(dead.astype(float) * w)
-        b = w * (p.T + dt * (heat_src - np.where(alive, dq, 0.0) * p.T))
-        diag = A.diagonal()
-        M = sp.diags(1.0 / diag)
-        x, info = cg(A, b, x0=p.T.copy(), rtol=1e-12, atol=0.0, M=M, maxiter=2000)
+        dq = np.where(alive, dq, 0.0)
+        d = w * (1.0 + dt * (diag - dq))
+        op = LinearOperator((p.n, p.n), matvec=lambda v: d * v + (dt * w) * (off @ v), dtype=float)
+        b = w * (p.T + dt * (heat_src - dq * p.T))
+        x, info = cg(op, b, x0=p.T.copy(), rtol=1e-12, atol=0.0, M=sp.diags(1.0 / d), maxiter=5000)
         if info != 0:
             raise RuntimeError(f"implicit conduction solve did not converge at t = {self.t:.6g} s (info {info})")
         return x

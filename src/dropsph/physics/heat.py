@@ -22,22 +22,25 @@ def conduction_rate(T, conductivity, heat_capacity, m, rho, pairs: PairList) -> 
     return diffusion_rate(T, conductivity, heat_capacity, m, rho, pairs)
 
 
-def conduction_matrix(conductivity, heat_capacity, m, rho, pairs: PairList) -> sp.csr_matrix:
-    """Sparse ``L`` with ``dT/dt = -L T`` equal to eq 11 (for backward-Euler steps), 1/s."""
-    n = pairs.n
+def conduction_matrix(conductivity, heat_capacity, m, rho, pairs: PairList, active=None):
+    """Eq 11 as ``dT/dt = -(diag * T + off @ T)``, for backward-Euler steps.
+
+    Returns ``diag`` (N,) [1/s] and ``off``, an (N, N) CSR matrix [1/s] in the pair list's own
+    layout (a column may repeat where several ghosts share a source; products sum them).
+    Rows of particles that are not ``active`` are empty.
+    """
     i, j = pairs.i, pairs.j
     lam_i, lam_j = conductivity[i], conductivity[j]
     denom = lam_i + lam_j
     hm = np.divide(2.0 * lam_i * lam_j, denom, out=np.zeros_like(denom), where=denom > 0)
     r = np.where(pairs.r > 0, pairs.r, np.inf)
     c = 2.0 / heat_capacity[i] * m[j] / (rho[i] * rho[j]) * hm * pairs.dwdr / r  # <= 0
-    off = i != j
-    c = np.where(off, c, 0.0)
-    diag = -np.bincount(i, weights=c, minlength=n)
-    rows = np.concatenate([i[off], np.arange(n)])
-    cols = np.concatenate([j[off], np.arange(n)])
-    vals = np.concatenate([c[off], diag])
-    return sp.csr_matrix((vals, (rows, cols)), shape=(n, n))
+    c = np.where(i != j, c, 0.0)
+    if active is not None:
+        c = np.where(active[i], c, 0.0)
+    diag = -np.bincount(i, weights=c, minlength=pairs.n)
+    off = sp.csr_matrix((c, j, pairs.indptr), shape=(pairs.n, pairs.n))
+    return diag, off
 
 
 def max_explicit_dt(conductivity, heat_capacity, rho, h: float, safety: float = 0.1) -> float:

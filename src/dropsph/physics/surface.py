@@ -45,7 +45,7 @@ class SurfaceCalibration:
     delta_spacings: float
 
 
-def surface_weight(x, vol, condensed, pairs: PairList, boundaries: Boundaries, spacing: float, cutoff_spacings: float):
+def surface_weight(x, vol, condensed, pairs: PairList, spacing: float, cutoff_spacings: float):
     """Surface weight ``s_i`` [m^-1] of every particle (N,), and the colour gradient (N, dim) [m^-1].
 
     ``x`` (N, dim) m, ``vol`` (N,) m^dim, ``condensed`` (N,) bool (liquid or solid, not removed).
@@ -57,16 +57,16 @@ def surface_weight(x, vol, condensed, pairs: PairList, boundaries: Boundaries, s
     vol_c = np.where(condensed, vol, 0.0)
     grad_c = colour_gradient(colour, vol_c, pairs)
     h = pairs.h
-    kappa = _curvature_signed(x, grad_c, vol_c, h, boundaries, condensed)
+    kappa = _curvature_signed(x, grad_c, vol_c, h, pairs, condensed)
     s = np.linalg.norm(grad_c, axis=1) / cal.jump * (1.0 + cal.delta_spacings * spacing * kappa)
     return np.where(condensed, np.maximum(s, 0.0), 0.0), grad_c
 
 
-def _curvature_signed(x, grad_c, vol, h, boundaries, active):
+def _curvature_signed(x, grad_c, vol, h, pairs, active):
     """Total curvature ``-div n`` [m^-1] on the surface band, honouring mirror signs of ghosts."""
     gn = np.linalg.norm(grad_c, axis=1)
     band = (gn * h > BAND_THRESHOLD) & active
-    pb = build_pairs(x, h, boundaries, active=band)
+    pb = pairs.restrict(band)
     normal = np.where(band[:, None], grad_c / np.maximum(gn, 1e-300)[:, None], 0.0)
     dim = x.shape[1]
     div = np.zeros(len(x))
@@ -104,7 +104,7 @@ def surface_calibration(dim: int, cutoff_spacings: float = 3.1) -> SurfaceCalibr
     pairs = build_pairs(x, h, bnd)
     grad_c = colour_gradient(vol, vol, pairs)
     gn = np.linalg.norm(grad_c, axis=1)
-    kappa = _curvature_signed(x, grad_c, vol, h, bnd, cond)
+    kappa = _curvature_signed(x, grad_c, vol, h, pairs, cond)
     delta = (area * jump - gn.sum()) / (gn * kappa).sum()
     return SurfaceCalibration(jump=jump, delta_spacings=float(delta))
 

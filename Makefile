@@ -1,0 +1,29 @@
+VENV ?= .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed
+
+.PHONY: install run test validate bench clean
+
+$(STAMP): pyproject.toml
+	python3 -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -e '.[test]'
+	touch $(STAMP)
+
+install: $(STAMP)
+
+run: $(STAMP)
+	$(VENV)/bin/dropsph run fig1-heatup --out runs/fig1-heatup
+
+test: $(STAMP)
+	$(PY) -m pytest -q
+
+validate: $(STAMP)
+	$(PY) -m pytest -q -m validation
+	$(VENV)/bin/dropsph validate fig1 --out results/validate-fig1 --resolutions 8,10,14
+
+bench: $(STAMP)
+	$(PY) benchmarks/fig1.py
+
+clean:
+	rm -rf $(VENV) runs results .pytest_cache

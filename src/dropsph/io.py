@@ -1,0 +1,115 @@
+"""Run-folder files: history.csv, snapshots.h5, summary.json, config.toml.
+
+Files are written into a temporary folder beside the target and moved into place when the run
+has finished, so a failed or interrupted run never leaves a half-written result folder.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+import shutil
+import tempfile
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+HISTORY_COLUMNS = ["t_s", "liquid_mass_kg", "equivalent_radius_m", "T_min_K", "T_mean_K", "T_max_K",
+                   "T_surface_K", "evaporation_rate_kg_s", "evaporated_mass_kg"]
+
+
+def write_history(path: Path, rows: list[dict]) -> None:
+    """One row per output time; the standard columns first, then any extra ones."""
+    extra = [k for k in rows[0] if k not in HISTORY_COLUMNS] if rows else []
+    cols = HISTORY_COLUMNS + extra
+    with open(path, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(cols)
+        for r in rows:
+            w.writerow([_fmt(r.get(c, float("nan"))) for c in cols])
+
+
+def read_history(path: Path) -> dict[str, np.ndarray]:
+    """``history.csv`` as a dict of float arrays, one per column."""
+    with open(path, newline="") as f:
+        rows = list(csv.reader(f))
+    head, body = rows[0], rows[1:]
+    return {c: np.array([float(r[k]) for r in body]) for k, c in enumerate(head)}
+
+
+def _fmt(v) -> str:
+    if isinstance(v, (int, np.integer)):
+        return str(int(v))
+    return repr(float(v))
+
+
+def _clean(obj):
+    if isinstance(obj, dict):
+        return {k: _clean(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_clean(v) for v in obj]
+    if isinstance(obj, (np.floating, float)):
+        return None if not math.isfinite(float(obj)) else float(obj)
+    if isinstance(obj, np.integer):
+        return int(obj)
+    if isinstance(obj, np.bool_):
+        return bool(obj)
+    return obj
+
+
+def write_json(path: Path, data: dict) -> None:
+    """JSON with NaN and infinities written as null."""
+    with open(path, "w") as f:
+        json.dump(_clean(data), f, indent=2)
+        f.write("\n")
+
+
+class SnapshotWriter:
+    """HDF5 snapshots: ``/snapshots/NNNNNN/<field>`` datasets with attribute ``t_s``; the resolved
+    configuration (TOML text) and the version as root attributes."""
+
+    def __init__(self, path: Path, config_toml: str, version: str):
+        self.f = h5py.File(path, "w")
+        self.f.attrs["config"] = config_toml
+        self.f.attrs["dropsph_version"] = version
+        self.group = self.f.create_group("snapshots")
+        self.count = 0
+
+    def write(self, t: float, fields: dict[str, np.ndarray]) -> None:
+        g = self.group.create_group(f"{self.count:06d}")
+        g.attrs["t_s"] = float(t)
+        for k, v in fields.items():
+            g.create_dataset(k, data=np.asarray(v))
+        self.count += 1
+
+    def close(self) -> None:
+        self.f.close()
+
+
+class RunFolder:
+    """Context manager: a temporary folder that replaces ``target`` on success and vanishes on failure."""
+
+    def __init__(self, target: Path):
+        self.target = Path(target)
+
+    def __enter__(self) -> Path:
+        self.target.parent.mkdir(parents=True, exist_ok=True)
+        self.tmp = Path(tempfile.mkdtemp(prefix=f".{self.target.name}.", dir=self.target.parent))
+        return self.tmp
+
+    def __exit__(self, exc_type, exc, tb):
+        if exc_type is not None:
+            shutil.rmtree(self.tmp, ignore_errors=True)
+            return False
+        if self.target.exists():
+            old = self.target.with_name(f".{self.target.name}.old")
+            shutil.rmtree(old, ignore_errors=True)
+            os.replace(self.target, old)
+            os.replace(self.tmp, self.target)
+            shutil.rmtree(old, ignore_errors=True)
+        else:
+            os.replace(self.tmp, self.target)
+        return False

@@ -1,0 +1,152 @@
+"""Run a case with SPH or the 1-D reference model and write its run folder.
+
+``run_case`` is what ``dropsph run`` calls; the same files come out of both models:
+``config.toml``, ``history.csv``, ``snapshots.h5``, ``summary.json`` and ``history.png``.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from . import __version__
+from .analysis import evaporation_constant, heatup_time
+from .config import Case, to_toml
+from .io import RunFolder, SnapshotWriter, write_history, write_json
+from .reference1d import quasi_steady
+from .scenarios import build_reference, build_sph, liquid_properties, transfer_law
+
+
+@dataclass
+class RunResult:
+    """What a run produced: the folder, its history rows and its summary."""
+
+    folder: Path
+    history: list[dict]
+    summary: dict
+
+
+def output_times(case: Case) -> np.ndarray:
+    r = case.run
+    n = int(np.floor(r.t_end_s / r.output_interval_s + 1e-9))
+    t = np.arange(n + 1) * r.output_interval_s
+    return t if np.isclose(t[-1], r.t_end_s) else np.append(t, r.t_end_s)
+
+
+def _progress(total: float, enabled: bool):
+    if not enabled:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=total, unit="s", desc="simulated", bar_format="{l_bar}{bar}| {n:.3g}/{total:.3g} s [{elapsed}<{remaining}]")
+
+
+def run_sph(case: Case, folder: Path, progress: bool = False) -> tuple[list[dict], dict]:
+    sim = build_sph(case)
+    times = output_times(case)
+    rows = [sim.observe()]
+    config = to_toml(case)
+    snaps = SnapshotWriter(folder / "snapshots.h5", config, __version__)
+    fields = lambda: {"x": sim.p.x, "T": sim.p.T, "m": sim.p.m, "phase": sim.p.phase, "surface_area": sim.surface()}  # noqa: E731
+    snaps.write(0.0, fields())
+    bar = _progress(case.run.t_end_s, progress)
+    r_stop = case.run.stop_radius_fraction * case.geometry.radius_m
+    try:
+        for k, t_out in enumerate(times[1:], start=1):
+            while sim.t < t_out - 1e-12 * max(1.0, t_out):
+                dt = min(sim.stable_dt(), t_out - sim.t)
+                t0 = sim.t
+                sim.step(dt)
+                if bar is not None:
+                    bar.update(sim.t - t0)
+            rows.append(sim.observe())
+            if k % case.run.snapshot_every == 0 or k == len(times) - 1:
+                snaps.write(sim.t, fields())
+            if not np.any(sim.p.liquid):
+                break
+            if case.geometry.kind == "droplet" and rows[-1]["equivalent_radius_m"] < r_stop:
+                snaps.write(sim.t, fields())
+                break
+    finally:
+        snaps.close()
+        if bar is not None:
+            bar.close()
+    return rows, {"steps": sim.steps, "particles": sim.p.n, "particles_represented": sim.p.n * sim.multiplicity}
+
+
+def run_reference(case: Case, folder: Path) -> tuple[list[dict], dict]:
+    model = build_reference(case)
+    times = output_times(case)
+    frac = case.run.stop_radius_fraction if case.geometry.kind == "droplet" else 0.0
+    res = model.run(times[-1], t_eval=times, min_size_fraction=max(frac, 1e-3))
+    droplet = case.geometry.kind == "droplet"
+    rows = []
+    for k in range(res.t.size):
+        row = {
+            "t_s": res.t[k], "liquid_mass_kg": res.liquid_mass[k],
+            "equivalent_radius_m": res.radius[k] if droplet else float("nan"),
+            "T_min_K": res.T_min[k], "T_mean_K": res.T_mean[k], "T_max_K": res.T_max[k],
+            "T_surface_K": res.T_surface[k], "evaporation_rate_kg_s": res.evaporation_rate[k],
+            "evaporated_mass_kg": res.evaporated_mass[k],
+        }
+        if not droplet:
+            row["evaporated_mass_kg_m2"] = res.evaporated_mass[k]
+            row["liquid_depth_m"] = res.radius[k]
+        rows.append(row)
+    snaps = SnapshotWriter(folder / "snapshots.h5", to_toml(case), __version__)
+    try:
+        for k in range(res.t.size):
+            if k % case.run.snapshot_every == 0 or k == res.t.size - 1:
+                snaps.write(res.t[k], {"r": res.xi * res.radius[k], "T": res.profiles[k]})
+    finally:
+        snaps.close()
+    return rows, {"cells": case.reference1d.cells}
+
+
+def summarise(case: Case, rows: list[dict]) -> dict:
+    """Headline numbers of a run's history (see the README's output contract)."""
+    t = np.array([r["t_s"] for r in rows])
+    out = {"case": case.name, "model": case.model, "t_end_s": float(t[-1])}
+    law = transfer_law(case)
+    if case.geometry.kind == "droplet":
+        radius = np.array([r["equivalent_radius_m"] for r in rows])
+        if law is not None and law.mass and law.heat:
+            qs = quasi_steady(law, liquid_properties(case), 2.0 * case.geometry.radius_m)
+            out["wet_bulb_temperature_K"] = qs.wet_bulb_temperature
+            out["theory_evaporation_constant_m2_s"] = qs.evaporation_constant
+            out["heatup_time_s"] = heatup_time(t, [r["T_mean_K"] for r in rows], case.initial.temperature_K,
+                                               qs.wet_bulb_temperature)
+        else:
+            out["heatup_time_s"] = float("nan")
+        out["evaporation_constant_m2_s"] = evaporation_constant(t, radius)
+        out["final_radius_m"] = float(radius[-1])
+    else:
+        out["evaporated_mass_kg_m2"] = float(rows[-1].get("evaporated_mass_kg_m2", float("nan")))
+    out["final_T_surface_K"] = float(rows[-1]["T_surface_K"])
+    out["final_T_mean_K"] = float(rows[-1]["T_mean_K"])
+    return out
+
+
+def run_case(case: Case, out: str | Path, progress: bool = False, figures: bool = True) -> RunResult:
+    """Run ``case`` and write its run folder ``out`` (replaced atomically on success)."""
+    out = Path(out)
+    start = time.perf_counter()
+    with RunFolder(out) as tmp:
+        (tmp / "config.toml").write_text(to_toml(case))
+        if case.model == "sph":
+            rows, info = run_sph(case, tmp, progress)
+        else:
+            rows, info = run_reference(case, tmp)
+        write_history(tmp / "history.csv", rows)
+        summary = summarise(case, rows)
+        summary.update(info)
+        summary["wall_s"] = time.perf_counter() - start
+        write_json(tmp / "summary.json", summary)
+        if figures:
+            from .plotting import history_figure
+
+            history_figure(rows, tmp / "history.png", title=f"{case.name} ({case.model})", droplet=case.geometry.kind == "droplet")
+    return RunResult(folder=out, history=rows, summary=summary)
