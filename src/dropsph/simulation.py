@@ -10,7 +10,8 @@ One step, in this fixed order:
    or implicit (backward Euler for conduction, surface flux linearised in T);
 5. masses: ``m_i -= dt V_i s_i m''_i``; a liquid particle whose mass reaches zero is removed
    (phase REMOVED, mass 0) and the mass it lost is booked as evaporated, so the liquid lost
-   equals the mass evaporated to round-off.
+   equals the mass evaporated to round-off.  A particle keeps its surface share until it is
+   removed (see :meth:`Simulation.surface`).
 
 Particles do not move, so the neighbour lists are built once.
 """
@@ -79,7 +80,7 @@ class Simulation:
         self.boundaries = boundaries
         self.multiplicity = multiplicity
         self.geometry = geometry
-        self.surface_area = surface_area
+        self.column_area = surface_area
         self.t = 0.0
         self.steps = 0
         self.evaporated_mass = 0.0  # kg, of the simulated particles (times multiplicity in observe)
@@ -89,6 +90,7 @@ class Simulation:
         self.heat_capacity = np.full(particles.n, liq.heat_capacity)
         self.conductivity = np.full(particles.n, liq.conductivity if models.conduction else 0.0)
         self.m0 = particles.m.copy()
+        self.vol0 = particles.volume.copy()
         self._surface = None
         self._rates = None
 
@@ -107,16 +109,17 @@ class Simulation:
         return np.sqrt(v / np.pi) if self.p.dim == 2 else 0.5 * v
 
     def surface(self):
-        """Effective surface area of each particle, ``A_i = V_i s_i`` (N,) [m^2] (eq 12-13).
+        """Effective surface area of each particle, ``A_i = V0_i s_i`` (N,) [m^2] (eq 12-13).
 
-        The colour volume is capped at the initial volume: a fixed particle that gains mass by
-        condensation does not gain surface.
+        Particles do not move, so the colour and the area quadrature use the particles' initial
+        volumes ``V0``: a particle keeps its share of the surface until its mass is gone (then it
+        leaves the colour), and one that gains mass by condensation gains no surface.
         """
         if self._surface is None:
             p = self.p
-            vol_colour = np.minimum(p.m, self.m0) / p.rho
-            s, _ = surface_weight(p.x, vol_colour, p.condensed, self.pairs, p.spacing, self.models.cutoff_spacings)
-            self._surface = np.where(p.liquid, s * vol_colour, 0.0)
+            present = p.condensed & (p.m > 0)
+            s, _ = surface_weight(p.x, self.vol0, present, self.pairs, p.spacing, self.models.cutoff_spacings)
+            self._surface = np.where(p.liquid & present, s * self.vol0, 0.0)
         return self._surface
 
     def surface_area(self) -> float:
@@ -215,6 +218,22 @@ class Simulation:
             raise RuntimeError(f"implicit conduction solve did not converge at t = {self.t:.6g} s (info {info})")
         return x
 
+    def run(self, t_end: float, every: float | None = None, callback=None) -> list[dict]:
+        """Step to ``t_end`` [s]; returns :meth:`observe` rows at ``t = 0, every, 2 every, ...``
+        (only the start and the end when ``every`` is None); ``callback(sim)`` after each row."""
+        rows = [self.observe()]
+        every = t_end - self.t if every is None else every
+        if not every > 0:
+            raise ValueError(f"output interval must be > 0 s, got {every}")
+        while self.t < t_end - 1e-12 * max(1.0, t_end):
+            t_out = min(self.t + every, t_end)
+            while self.t < t_out - 1e-12 * max(1.0, t_out):
+                self.step(min(self.stable_dt(), t_out - self.t))
+            rows.append(self.observe())
+            if callback is not None:
+                callback(self)
+        return rows
+
     # --- observables ----------------------------------------------------------------------
     def observe(self) -> dict:
         """Headline numbers of the current state (SI units), as in ``history.csv``."""
@@ -237,7 +256,7 @@ class Simulation:
             "evaporated_mass_kg": self.evaporated_mass * k,
             "liquid_particles": int(np.sum(liq)),
         }
-        if self.geometry == "basin" and self.surface_area:
-            out["evaporated_mass_kg_m2"] = self.evaporated_mass / self.surface_area
-            out["liquid_depth_m"] = float(np.sum(p.volume[liq])) / self.surface_area
+        if self.geometry == "basin" and self.column_area:
+            out["evaporated_mass_kg_m2"] = self.evaporated_mass / self.column_area
+            out["liquid_depth_m"] = float(np.sum(p.volume[liq])) / self.column_area
         return out

@@ -10,7 +10,8 @@ temperature at which eq 15's single temperature is taken.  The latent-heat sink 
 the paper's eq 14 (DESIGN erratum 5); without it no droplet reaches its wet-bulb temperature.
 
 With ``stefan=True`` the Stefan-flow corrections are applied: ``m''`` is multiplied by
-``ln(1 + B_M) / B_M`` with the Spalding number ``B_M = (Y_s - Y_inf) / (1 - Y_s)``, and ``alpha``
+``ln(1 + B_M) / (Y_s - Y_inf) = ln(1 + B_M) / (B_M (1 - Y_s))`` with the Spalding number
+``B_M = (Y_s - Y_inf) / (1 - Y_s)`` (so that ``m'' = beta rho_g ln(1 + B_M)``), and ``alpha``
 by the Ackermann factor ``phi / (exp(phi) - 1)``, ``phi = m'' c_p,v / alpha``.
 
 The coefficients come from the Ranz-Marshall correlations (Ranz & Marshall 1952)
@@ -93,7 +94,7 @@ class TransferLaw:
                 y_s = _mass_fraction(p_s, P, self.molar_mass)
                 y_inf = _mass_fraction(p_inf, P, self.molar_mass)
                 b = (y_s - y_inf) / (1.0 - y_s)
-                mdot = mdot * _log1p_over(b)
+                mdot = mdot * _log1p_over(b) / (1.0 - y_s)
         a_eff = alpha
         if self.stefan and self.heat:
             cpv = air(float(np.mean(T_f)), self.gas.pressure).vapour_heat_capacity

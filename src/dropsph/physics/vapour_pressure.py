@@ -19,7 +19,8 @@ from ..properties import saturation_pressure_iapws
 class Antoine:
     """``log10(p / bar) = A - B / (T + C)``, T in K.
 
-    Defaults: water, 255.9-373 K (Stull 1947, as tabulated in the NIST Chemistry WebBook).
+    Defaults: water, 255.9-373 K (Stull 1947, as tabulated in the NIST Chemistry WebBook);
+    within 2.5 % of IAPWS-95 over 283-370 K (tested).
     """
 
     A: float = 4.6543
