@@ -14,7 +14,7 @@ def effective_area(x, boundaries, multiplicity=1, condensed=None):
     pairs = build_pairs(x, h, boundaries)
     vol = np.full(len(x), L0 ** x.shape[1])
     cond = np.ones(len(x), bool) if condensed is None else condensed
-    s, _ = surface_weight(x, vol, cond, pairs, L0, 3.1)
+    s, _, _ = surface_weight(x, vol, cond, pairs, L0, 3.1)
     return float(np.sum(s * vol)) * multiplicity, s
 
 

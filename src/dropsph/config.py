@@ -67,6 +67,7 @@ class Liquid(_Section):
 class Conduction(_Section):
     enabled: bool = Field(True, description="heat conduction inside the liquid on/off")
     scheme: Literal["explicit", "implicit"] = Field("implicit", description="time integration of conduction")
+    renormalise: bool = Field(True, description="scale eq 11 by the lattice quadrature factor (false: eq 11 as printed)")
 
 
 class Numerics(_Section):

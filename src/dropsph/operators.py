@@ -7,6 +7,8 @@ and periodic ghosts are included automatically.  Volumes are ``V = m / rho`` [m^
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 from numba import njit, prange
 
@@ -160,3 +162,23 @@ def colour_gradient(colour: np.ndarray, vol: np.ndarray, pairs: PairList) -> np.
     ``colour`` (N,) is 1 for condensed particles (liquid and solid) and 0 otherwise; returns (N, dim) m^-1.
     """
     return gradient(colour, vol, pairs, form="plain")
+
+
+@lru_cache(maxsize=None)
+def lattice_laplacian_factor(dim: int, cutoff_spacings: float = 3.1) -> float:
+    """``-dim / sum_j V_j r_ij dW_ij`` for a particle with full support on the cubic lattice.
+
+    The continuum value of the sum is ``-dim``; on a lattice at a fixed ratio ``h / l0`` the
+    quadrature misses it by a constant (2 % in 1-D, 0.04 % in 2-D, 0.4 % in 3-D at 3.1 spacings),
+    which does not shrink under refinement.  Multiplying eq 7/11 by this factor makes them exact
+    for quadratic fields on the lattice while keeping the pair terms antisymmetric (conservative).
+    """
+    from .kernels import cubic_spline_derivative, smoothing_length
+
+    h = smoothing_length(1.0, cutoff_spacings)
+    n = int(np.ceil(2 * h)) + 1
+    axis = np.arange(-n, n + 1, dtype=float)
+    grid = np.stack([g.ravel() for g in np.meshgrid(*([axis] * dim), indexing="ij")], axis=1)
+    r = np.linalg.norm(grid, axis=1)
+    r = r[r > 0]
+    return float(-dim / np.sum(r * cubic_spline_derivative(r, h, dim)))

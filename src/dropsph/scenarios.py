@@ -40,7 +40,7 @@ def transfer_law(case: Case) -> TransferLaw | None:
 def models(case: Case) -> Models:
     n = case.numerics
     return Models(liquid=liquid_properties(case), transfer=transfer_law(case), conduction=case.conduction.enabled,
-                  scheme=case.conduction.scheme, dt_max=n.dt_max_s, explicit_safety=n.explicit_safety,
+                  scheme=case.conduction.scheme, renormalise=case.conduction.renormalise, dt_max=n.dt_max_s, explicit_safety=n.explicit_safety,
                   max_mass_change=n.max_mass_change, cutoff_spacings=n.cutoff_spacings)
 
 

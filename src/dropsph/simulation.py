@@ -26,9 +26,10 @@ from scipy.sparse.linalg import LinearOperator, cg
 
 from .kernels import smoothing_length
 from .neighbours import Boundaries, build_pairs
+from .operators import lattice_laplacian_factor
 from .particles import Particles, Phase
 from .physics.heat import conduction_matrix, conduction_rate, max_explicit_dt
-from .physics.surface import surface_weight
+from .physics.surface import receded_area, surface_weight
 from .physics.transfer import TransferLaw
 from .properties import LiquidProperties
 
@@ -40,7 +41,9 @@ class Models:
     ``transfer``: surface law (None switches heat and mass transfer off); ``conduction``: on/off;
     ``scheme``: ``"explicit"`` or ``"implicit"``; ``dt_max``: largest step s; ``explicit_safety``:
     factor of the conduction stability limit; ``max_mass_change``: largest fraction of its initial
-    mass a particle may lose in one step; ``cutoff_spacings``: kernel cut-off in spacings.
+    mass a particle may lose in one step; ``cutoff_spacings``: kernel cut-off in spacings;
+    ``renormalise``: scale eq 11 by the lattice quadrature factor
+    (:func:`~dropsph.operators.lattice_laplacian_factor`); off reproduces eq 11 as printed.
     """
 
     liquid: LiquidProperties
@@ -51,6 +54,7 @@ class Models:
     explicit_safety: float = 0.1
     max_mass_change: float = 0.05
     cutoff_spacings: float = 3.1
+    renormalise: bool = True
 
 
 @dataclass
@@ -90,6 +94,7 @@ class Simulation:
         self.heat_capacity = np.full(particles.n, liq.heat_capacity)
         self.conductivity = np.full(particles.n, liq.conductivity if models.conduction else 0.0)
         self.m0 = particles.m.copy()
+        self.conduction_scale = lattice_laplacian_factor(particles.dim, models.cutoff_spacings) if models.renormalise else 1.0
         self.vol0 = particles.volume.copy()
         self._surface = None
         self._rates = None
@@ -113,13 +118,18 @@ class Simulation:
 
         Particles do not move, so the colour and the area quadrature use the particles' initial
         volumes ``V0``: a particle keeps its share of the surface until its mass is gone (then it
-        leaves the colour), and one that gains mass by condensation gains no surface.
+        leaves the colour), and one that gains mass by condensation gains no surface.  Where the
+        outer particles have partly evaporated the true surface lies further in, and a curved
+        surface has less area there (:func:`~dropsph.physics.surface.receded_area`).
         """
         if self._surface is None:
             p = self.p
             present = p.condensed & (p.m > 0)
-            s, _ = surface_weight(p.x, self.vol0, present, self.pairs, p.spacing, self.models.cutoff_spacings)
-            self._surface = np.where(p.liquid & present, s * self.vol0, 0.0)
+            s, _, kappa = surface_weight(p.x, self.vol0, present, self.pairs, p.spacing, self.models.cutoff_spacings)
+            area = np.where(present, s * self.vol0, 0.0)
+            area = receded_area(area, kappa, np.where(present, self.vol0, 0.0), p.m / self.m0, self.pairs,
+                                p.spacing, self.models.cutoff_spacings)
+            self._surface = np.where(p.liquid & present, area, 0.0)
         return self._surface
 
     def surface_area(self) -> float:
@@ -182,7 +192,7 @@ class Simulation:
         if m.scheme == "explicit" or not m.conduction:
             dT = heat_src.copy()
             if m.conduction:
-                dT += conduction_rate(p.T, self.conductivity, self.heat_capacity, p.m, p.rho, self.pairs)
+                dT += conduction_rate(p.T, self.conductivity, self.heat_capacity, p.m, p.rho, self.pairs, self.conduction_scale)
             T_new = p.T + dt * dT
         else:
             T_new = self._implicit_temperature(dt, heat_src, dq)
@@ -207,7 +217,7 @@ class Simulation:
         """
         p = self.p
         alive = p.m > 0
-        diag, off = conduction_matrix(self.conductivity, self.heat_capacity, p.m, p.rho, self.pairs, alive)
+        diag, off = conduction_matrix(self.conductivity, self.heat_capacity, p.m, p.rho, self.pairs, alive, self.conduction_scale)
         w = np.where(alive, p.m * self.heat_capacity, 1.0)
         dq = np.where(alive, dq, 0.0)
         d = w * (1.0 + dt * (diag - dq))

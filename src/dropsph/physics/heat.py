@@ -6,6 +6,10 @@
 (lambda = 0) passes no heat.  Multiplied by ``m_i c_i`` the pair terms are antisymmetric, so the
 scheme conserves energy to round-off.  Units: T K, lambda W m^-1 K^-1, c J kg^-1 K^-1, m kg,
 rho kg m^-3, t s.
+
+On a regular lattice the sum misses the continuum Laplacian by a constant quadrature factor;
+with ``scale = lattice_laplacian_factor(dim)`` (a kernel renormalisation, cf. the paper's
+Discussion and refs [19-21]) the operator converges at second order (tested on the erf slab).
 """
 
 from __future__ import annotations
@@ -17,12 +21,13 @@ from ..neighbours import PairList
 from ..operators import diffusion_rate
 
 
-def conduction_rate(T, conductivity, heat_capacity, m, rho, pairs: PairList) -> np.ndarray:
-    """``dT/dt`` [K/s] from eq 11 for every particle (N,)."""
-    return diffusion_rate(T, conductivity, heat_capacity, m, rho, pairs)
+def conduction_rate(T, conductivity, heat_capacity, m, rho, pairs: PairList, scale: float = 1.0) -> np.ndarray:
+    """``dT/dt`` [K/s] from eq 11 for every particle (N,), times ``scale`` (see
+    :func:`~dropsph.operators.lattice_laplacian_factor`)."""
+    return scale * diffusion_rate(T, conductivity, heat_capacity, m, rho, pairs)
 
 
-def conduction_matrix(conductivity, heat_capacity, m, rho, pairs: PairList, active=None):
+def conduction_matrix(conductivity, heat_capacity, m, rho, pairs: PairList, active=None, scale: float = 1.0):
     """Eq 11 as ``dT/dt = -(diag * T + off @ T)``, for backward-Euler steps.
 
     Returns ``diag`` (N,) [1/s] and ``off``, an (N, N) CSR matrix [1/s] in the pair list's own
@@ -34,7 +39,7 @@ def conduction_matrix(conductivity, heat_capacity, m, rho, pairs: PairList, acti
     denom = lam_i + lam_j
     hm = np.divide(2.0 * lam_i * lam_j, denom, out=np.zeros_like(denom), where=denom > 0)
     r = np.where(pairs.r > 0, pairs.r, np.inf)
-    c = 2.0 / heat_capacity[i] * m[j] / (rho[i] * rho[j]) * hm * pairs.dwdr / r  # <= 0
+    c = scale * 2.0 / heat_capacity[i] * m[j] / (rho[i] * rho[j]) * hm * pairs.dwdr / r  # <= 0
     c = np.where(i != j, c, 0.0)
     if active is not None:
         c = np.where(active[i], c, 0.0)

@@ -39,14 +39,16 @@ BAND_THRESHOLD = 0.1  # |grad c| * h above which a particle belongs to the surfa
 
 @dataclass(frozen=True)
 class SurfaceCalibration:
-    """``jump``: effective colour jump [-]; ``delta_spacings``: depth coefficient in spacings."""
+    """``jump``: effective colour jump [-]; ``delta_spacings``: curvature depth coefficient;
+    ``band_depth_spacings``: mean depth of the colour-gradient weights below a flat surface."""
 
     jump: float
     delta_spacings: float
+    band_depth_spacings: float
 
 
 def surface_weight(x, vol, condensed, pairs: PairList, spacing: float, cutoff_spacings: float):
-    """Surface weight ``s_i`` [m^-1] of every particle (N,), and the colour gradient (N, dim) [m^-1].
+    """Surface weight ``s_i`` [m^-1] (N,), colour gradient (N, dim) [m^-1] and curvature ``kappa`` (N,) [m^-1].
 
     ``x`` (N, dim) m, ``vol`` (N,) m^dim, ``condensed`` (N,) bool (liquid or solid, not removed).
     Non-condensed particles get zero weight.
@@ -59,7 +61,7 @@ def surface_weight(x, vol, condensed, pairs: PairList, spacing: float, cutoff_sp
     h = pairs.h
     kappa = _curvature_signed(x, grad_c, vol_c, h, pairs, condensed)
     s = np.linalg.norm(grad_c, axis=1) / cal.jump * (1.0 + cal.delta_spacings * spacing * kappa)
-    return np.where(condensed, np.maximum(s, 0.0), 0.0), grad_c
+    return np.where(condensed, np.maximum(s, 0.0), 0.0), grad_c, kappa
 
 
 def _curvature_signed(x, grad_c, vol, h, pairs, active):
@@ -90,8 +92,9 @@ def surface_calibration(dim: int, cutoff_spacings: float = 3.1) -> SurfaceCalibr
     Lengths in units of the spacing; the result holds for any spacing.
     """
     if dim == 1:
-        return SurfaceCalibration(jump=_flat_jump(1, cutoff_spacings), delta_spacings=0.0)
-    jump = _flat_jump(dim, cutoff_spacings)
+        jump, depth = _flat_jump(1, cutoff_spacings)
+        return SurfaceCalibration(jump=jump, delta_spacings=0.0, band_depth_spacings=depth)
+    jump, band_depth = _flat_jump(dim, cutoff_spacings)
     h = smoothing_length(1.0, cutoff_spacings)
     radius = 16.0
     x = ball(radius, 1.0, dim, sector=True)
@@ -106,10 +109,11 @@ def surface_calibration(dim: int, cutoff_spacings: float = 3.1) -> SurfaceCalibr
     gn = np.linalg.norm(grad_c, axis=1)
     kappa = _curvature_signed(x, grad_c, vol, h, pairs, cond)
     delta = (area * jump - gn.sum()) / (gn * kappa).sum()
-    return SurfaceCalibration(jump=jump, delta_spacings=float(delta))
+    return SurfaceCalibration(jump=jump, delta_spacings=float(delta), band_depth_spacings=band_depth)
 
 
 def _flat_jump(dim, cutoff_spacings):
+    """Area density per unit flat area, and mean depth (spacings) of the weights below the surface."""
     h = smoothing_length(1.0, cutoff_spacings)
     width, depth = 4.0, 4.0 * h + 2.0
     lower = [0.0] * dim
@@ -120,4 +124,31 @@ def _flat_jump(dim, cutoff_spacings):
     pairs = build_pairs(x, h, bnd)
     ones = np.ones(len(x))
     gn = np.linalg.norm(colour_gradient(ones, ones, pairs), axis=1)
-    return float(gn.sum() / width ** (dim - 1))
+    below = x[:, -1].max() + 0.5 - x[:, -1]  # surface half a spacing above the top particle centres
+    return float(gn.sum() / width ** (dim - 1)), float(np.sum(below * gn) / gn.sum())
+
+
+def receded_area(area, kappa, vol0, fill, pairs: PairList, spacing: float, cutoff_spacings: float = 3.1):
+    """Surface areas [m^2] of fixed particles whose outer layer has partly evaporated.
+
+    ``area`` (N,) are the areas of the present particles (all counted full, colour 1), ``fill``
+    (N,) the liquid fraction ``m / m0`` of each particle.  The true surface lies inside the
+    present particles by the missing depth ``d_i``, the kernel-smoothed missing volume over the
+    kernel-smoothed surface area, ``d_i = sum_j V0_j (1 - fill_j) W_ij / sum_j A_j W_ij``; a
+    curved surface has less area there: ``A_i (1 - kappa_s d_i)``.  ``kappa`` (total curvature)
+    is measured at the particles, a mean band depth ``b`` below the surface; the surface's own is
+    ``kappa_s = kappa / (1 + kappa b / (dim - 1))``.
+    """
+    from ..kernels import _w
+
+    dim = pairs.dim
+    if dim > 1:
+        b = surface_calibration(dim, float(cutoff_spacings)).band_depth_spacings * spacing
+        kappa = kappa / np.maximum(1.0 + kappa * b / (dim - 1), 1e-3)
+
+    w0 = _w(0.0, pairs.h, pairs.dim)
+    missing = np.clip(1.0 - fill, 0.0, 1.0) * vol0
+    num = missing * w0 + np.bincount(pairs.i, weights=missing[pairs.j] * pairs.w, minlength=pairs.n)
+    den = area * w0 + np.bincount(pairs.i, weights=area[pairs.j] * pairs.w, minlength=pairs.n)
+    depth = np.divide(num, den, out=np.zeros_like(num), where=den > 0)
+    return area * np.clip(1.0 - kappa * depth, 0.0, None)
