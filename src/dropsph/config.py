@@ -20,7 +20,7 @@ class _Section(BaseModel):
 class Geometry(_Section):
     """What is simulated: a droplet (sphere) or a flat basin (semi-infinite slab)."""
 
-    kind: Literal["droplet", "basin"] = "droplet"
+    kind: Literal["droplet", "basin"] = Field("droplet", description="droplet (sphere) or basin (flat slab)")
     radius_m: float = Field(0.7e-3, gt=0, lt=0.1, description="initial droplet radius, m")
     particles_per_radius: float = Field(10.0, ge=3, le=80, description="droplet resolution, spacings per radius")
     symmetry: Literal["octant", "full"] = Field("octant", description="octant with three mirror planes, or the full sphere")
@@ -92,9 +92,9 @@ class Run(_Section):
 class Case(_Section):
     """A complete run description."""
 
-    name: str = "custom"
-    description: str = ""
-    model: Literal["sph", "reference1d"] = "sph"
+    name: str = Field("custom", description="case name (run folder default)")
+    description: str = Field("", description="one line shown by `dropsph cases`")
+    model: Literal["sph", "reference1d"] = Field("sph", description="SPH, or the 1-D reference model")
     geometry: Geometry = Geometry()
     initial: Initial = Initial()
     gas: Gas = Gas()
@@ -114,6 +114,8 @@ class Case(_Section):
             raise ValueError("transfer.beta_m_s: must be > 0 when transfer.mode = 'given' and mass is on")
         if self.geometry.kind == "basin" and self.transfer.mode != "given":
             raise ValueError("transfer.mode: a basin needs 'given' coefficients (the correlations are for spheres)")
+        if self.geometry.kind == "basin" and self.geometry.width_spacings < self.numerics.cutoff_spacings:
+            raise ValueError("geometry.width_spacings: must be at least numerics.cutoff_spacings (periodic images)")
         if self.run.output_interval_s > self.run.t_end_s:
             raise ValueError("run.output_interval_s: must not exceed run.t_end_s")
         return self
@@ -195,3 +197,36 @@ def _toml_value(v) -> str:
         return repr(v)
     s = str(v).replace("\\", "\\\\").replace('"', '\\"')
     return f'"{s}"'
+
+
+def reference_markdown() -> str:
+    """The case-file reference (docs/cases.md), generated from the schema."""
+    lines = ["# Case-file reference", "",
+             "Generated from `dropsph.config` (`python -m dropsph.config > docs/cases.md`). Every key is",
+             "optional; unknown keys are errors. Units are SI and named in the key.", ""]
+    top = [(k, f) for k, f in Case.model_fields.items() if not isinstance(f.default, BaseModel)]
+    lines += ["| key | default | meaning |", "|---|---|---|"]
+    lines += [f"| `{k}` | `{f.default!r}` | {f.description or ''} |" for k, f in top]
+    for name, field in Case.model_fields.items():
+        if not isinstance(field.default, BaseModel):
+            continue
+        section = type(field.default)
+        lines += ["", f"## [{name}]", ""]
+        if section.__doc__:
+            lines += [section.__doc__.strip().splitlines()[0], ""]
+        lines += ["| key | default | allowed | meaning |", "|---|---|---|---|"]
+        for key, f in section.model_fields.items():
+            allowed = []
+            for m in f.metadata:
+                for attr, sym in (("gt", ">"), ("ge", "≥"), ("lt", "<"), ("le", "≤")):
+                    if getattr(m, attr, None) is not None:
+                        allowed.append(f"{sym} {getattr(m, attr)}")
+            ann = getattr(f.annotation, "__args__", None)
+            if ann and all(isinstance(a, str) for a in ann):
+                allowed.append(" / ".join(ann))
+            lines.append(f"| `{key}` | `{f.default!r}` | {', '.join(allowed)} | {f.description or ''} |")
+    return "\n".join(lines) + "\n"
+
+
+if __name__ == "__main__":
+    print(reference_markdown(), end="")

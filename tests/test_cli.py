@@ -1,0 +1,87 @@
+import json
+import subprocess
+import sys
+
+import h5py
+import pytest
+
+from dropsph.cli import main
+from dropsph.io import read_history
+
+
+def run_cli(*args):
+    return subprocess.run([sys.executable, "-m", "dropsph.cli", *args], capture_output=True, text=True)
+
+
+def test_version_and_cases(capsys):
+    with pytest.raises(SystemExit) as e:
+        main(["--version"])
+    assert e.value.code == 0
+    assert "dropsph" in capsys.readouterr().out
+    assert main(["cases"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert {line.split()[0] for line in out} >= {"fig1-heatup", "fig1-d2law", "fig1-basin"}
+
+
+@pytest.mark.parametrize(
+    "override, key",
+    [
+        ("geometry.radius_mm=1", "geometry.radius_mm"),
+        ("geometry.radius_m=-1e-3", "geometry.radius_m"),
+        ("gas.relative_humidity=1.5", "gas.relative_humidity"),
+        ("initial.temperature_K=-5", "initial.temperature_K"),
+        ("gas.temperature_K='hot'", "gas.temperature_K"),
+        ("colour=3", "colour"),
+    ],
+)
+def test_bad_input_is_one_line_exit_2_and_writes_nothing(tmp_path, override, key):
+    out = tmp_path / "run"
+    r = run_cli("run", "fig1-heatup", "--out", str(out), "--set", override)
+    assert r.returncode == 2
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and key in lines[0]
+    assert not out.exists()
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_unknown_key_in_case_file(tmp_path):
+    case = tmp_path / "bad.toml"
+    case.write_text('[gas]\ntemperature_K = 330.0\nhumidity = 0.3\n')
+    r = run_cli("run", str(case), "--out", str(tmp_path / "o"))
+    assert r.returncode == 2 and "gas.humidity" in r.stderr
+    assert not (tmp_path / "o").exists()
+
+
+def test_unknown_case_name(tmp_path):
+    r = run_cli("run", "no-such-case", "--out", str(tmp_path / "o"))
+    assert r.returncode == 2 and "no-such-case" in r.stderr
+
+
+def test_run_writes_the_output_contract(tmp_path):
+    for model in ("sph", "reference1d"):
+        out = tmp_path / model
+        code = main(["run", "fig1-heatup", "--out", str(out), "--quiet", "--set", "run.t_end_s=0.5",
+                     "--set", "geometry.particles_per_radius=5", "--set", f"model='{model}'"])
+        assert code == 0
+        for name in ("config.toml", "history.csv", "snapshots.h5", "summary.json", "history.png"):
+            assert (out / name).is_file(), name
+        hist = read_history(out / "history.csv")
+        for col in ("t_s", "liquid_mass_kg", "equivalent_radius_m", "T_min_K", "T_mean_K", "T_max_K",
+                    "T_surface_K", "evaporation_rate_kg_s"):
+            assert col in hist
+        assert hist["t_s"][-1] == pytest.approx(0.5)
+        summary = json.loads((out / "summary.json").read_text())
+        assert "heatup_time_s" in summary and "evaporation_constant_m2_s" in summary
+        with h5py.File(out / "snapshots.h5") as f:
+            assert "model = \"" + model + "\"" in f.attrs["config"]
+            assert len(f["snapshots"]) >= 2
+        assert "particles_per_radius = 5.0" in (out / "config.toml").read_text()
+
+
+def test_case_reference_doc_is_current():
+    from pathlib import Path
+
+    from dropsph.config import reference_markdown
+
+    doc = Path(__file__).parent.parent / "docs" / "cases.md"
+    assert doc.read_text() == reference_markdown(), "regenerate: python -m dropsph.config > docs/cases.md"
