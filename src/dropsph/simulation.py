@@ -5,7 +5,9 @@ One step, in this fixed order:
 1. surface weights ``s_i`` from the colour gradient of the condensed particles (eq 12-13,
    :mod:`dropsph.physics.surface`), recomputed every step because evaporating particles shrink;
 2. transfer coefficients from the mean surface temperature and the equivalent diameter;
-3. surface fluxes per particle, ``q''(T_i)`` and ``m''(T_i)`` (eq 14 with latent heat, eq 15);
+3. surface fluxes per particle, ``q''`` and ``m''`` (eq 14 with latent heat, eq 15), at the
+   temperature of the surface itself, from the flux balance across the mean depth of the
+   surface band (:meth:`Simulation._face_temperature`);
 4. temperatures: conduction (eq 11) plus ``s_i q''_i / (rho_i c_i)``, explicit (forward Euler)
    or implicit (backward Euler for conduction, surface flux linearised in T);
 5. masses: ``m_i -= dt V_i s_i m''_i``; a liquid particle whose mass reaches zero is removed
@@ -29,7 +31,7 @@ from .neighbours import Boundaries, build_pairs
 from .operators import lattice_laplacian_factor
 from .particles import Particles, Phase
 from .physics.heat import conduction_matrix, conduction_rate, max_explicit_dt
-from .physics.surface import receded_area, surface_weight
+from .physics.surface import receded_area, surface_calibration, surface_weight
 from .physics.transfer import TransferLaw
 from .properties import LiquidProperties
 
@@ -98,6 +100,7 @@ class Simulation:
         self.vol0 = particles.volume.copy()
         self._surface = None
         self._rates = None
+        self._T_face = None
 
     # --- geometry -------------------------------------------------------------------------
     def liquid_volume(self) -> float:
@@ -137,9 +140,14 @@ class Simulation:
         return float(np.sum(self.surface())) * self.multiplicity
 
     def surface_temperature(self) -> float:
-        """Area-weighted mean temperature of the surface particles [K]."""
+        """Area-weighted mean temperature of the surface itself [K] (see :meth:`_face_temperature`);
+        without heat and mass transfer, that of the surface particles."""
         a, p = self.surface(), self.p
-        return float(np.sum(a * p.T) / np.sum(a)) if np.sum(a) > 0 else float("nan")
+        if np.sum(a) <= 0:
+            return float("nan")
+        self._rates_surface()
+        T = p.T if self._T_face is None else np.where(a > 0, self._T_face, 0.0)
+        return float(np.sum(a * T) / np.sum(a))
 
     # --- stepping -------------------------------------------------------------------------
     def stable_dt(self) -> float:
@@ -164,6 +172,7 @@ class Simulation:
     def _compute_rates(self):
         p, m = self.p, self.models
         n = p.n
+        self._T_face = None
         if m.transfer is None:
             z = np.zeros(n)
             return z, z, z
@@ -171,20 +180,53 @@ class Simulation:
         live = area > 0
         law = m.transfer
         diameter = 2.0 * self.equivalent_radius() if self.geometry == "droplet" else None
-        alpha, beta = law.coefficients(self.surface_temperature(), diameter)
         q = np.zeros(n)
         mdot = np.zeros(n)
         dq = np.zeros(n)
-        if np.any(live):
-            T = p.T[live]
-            qa, ma = law.fluxes(T, alpha, beta)
-            qb, _ = law.fluxes(T + 1e-3, alpha, beta)
-            mc = p.m[live] * self.heat_capacity[live]
-            q[live] = area[live] * qa / mc
-            dq[live] = area[live] * (qb - qa) / 1e-3 / mc
-            mdot[live] = area[live] * ma
+        if not np.any(live):
+            return q, mdot, dq
+        T = p.T[live]
+        w = area[live]
+        T_face = T
+        for _ in range(2):  # coefficients at the mean surface temperature, then the face temperatures
+            alpha, beta = law.coefficients(float(np.sum(w * T_face) / np.sum(w)), diameter)
+            T_face, slope = self._face_temperature(T, alpha, beta)
+        qa, ma = law.fluxes(T_face, alpha, beta)
+        mc = p.m[live] * self.heat_capacity[live]
+        q[live] = w * qa / mc
+        dq[live] = w * slope / mc
+        mdot[live] = w * ma
         self.coefficients = (alpha, beta)
+        self._T_face = np.full(n, np.nan)
+        self._T_face[live] = T_face
         return q, mdot, dq
+
+    def _face_temperature(self, T, alpha, beta):
+        """Temperatures at the surface itself for surface particles at ``T`` [K], and ``dq''/dT``.
+
+        The surface weights sit a mean depth ``b`` below the surface (measured on a flat lattice,
+        :func:`~dropsph.physics.surface.surface_calibration`), so the surface temperature follows
+        from the flux balance across that depth, ``lambda (T_face - T) / b = q''(T_face)`` (the
+        same half-cell balance as the 1-D model).  Returns ``T_face`` and ``dq''(T_face)/dT``.
+        """
+        law = self.models.transfer
+        lam = self.models.liquid.conductivity if self.models.conduction else 0.0
+        b = surface_calibration(self.p.dim, self.models.cutoff_spacings).band_depth_spacings * self.p.spacing
+        eps = 1e-3
+        T_face = T.copy()
+        for _ in range(4 if lam > 0 else 1):
+            q0 = law.fluxes(T_face, alpha, beta)[0]
+            dqdT = (law.fluxes(T_face + eps, alpha, beta)[0] - q0) / eps
+            if lam == 0:
+                break
+            # Newton on g(Tf) = lam (Tf - T) / b - q(Tf)
+            g = lam * (T_face - T) / b - q0
+            T_face = T_face - g / (lam / b - dqdT)
+        q0 = law.fluxes(T_face, alpha, beta)[0]
+        dqdT = (law.fluxes(T_face + eps, alpha, beta)[0] - q0) / eps
+        # chain rule through the balance: dTf/dT = (lam/b) / (lam/b - dq/dTf)
+        slope = dqdT if lam == 0 else dqdT * (lam / b) / (lam / b - dqdT)
+        return T_face, slope
 
     def step(self, dt: float) -> None:
         p, m = self.p, self.models
