@@ -36,6 +36,9 @@ from .physics.transfer import TransferLaw
 from .properties import LiquidProperties
 
 
+MIN_FILL = 0.1  # fill fraction below which an evaporating particle's conductance falls with its mass
+
+
 @dataclass
 class Models:
     """Physical models and numerical settings of an SPH run (SI units).
@@ -101,6 +104,7 @@ class Simulation:
         self._surface = None
         self._rates = None
         self._T_face = None
+        self._geometry_cache = None
 
     # --- geometry -------------------------------------------------------------------------
     def liquid_volume(self) -> float:
@@ -128,12 +132,26 @@ class Simulation:
         if self._surface is None:
             p = self.p
             present = p.condensed & (p.m > 0)
-            s, _, kappa = surface_weight(p.x, self.vol0, present, self.pairs, p.spacing, self.models.cutoff_spacings)
+            if self._geometry_cache is None or not np.array_equal(self._geometry_cache[0], present):
+                s, _, kappa = surface_weight(p.x, self.vol0, present, self.pairs, p.spacing, self.models.cutoff_spacings)
+                self._geometry_cache = (present, s, kappa)  # changes only when a particle leaves
+            _, s, kappa = self._geometry_cache
             area = np.where(present, s * self.vol0, 0.0)
             area = receded_area(area, kappa, np.where(present, self.vol0, 0.0), p.m / self.m0, self.pairs,
                                 p.spacing, self.models.cutoff_spacings)
             self._surface = np.where(p.liquid & present, area, 0.0)
         return self._surface
+
+    def conduction_density(self) -> np.ndarray:
+        """Density of each fixed particle in eq 11, ``rho_i = m_i / V0_i`` [kg m^-dim].
+
+        A fixed particle stands for its lattice cell: while it evaporates it keeps its volume and
+        its conductance to its neighbours, and only its mass (its heat capacity) shrinks.  Below
+        ``MIN_FILL`` of its initial mass the conductance falls with the mass, so that a nearly
+        empty particle does not make the equations stiff.  The pair terms stay antisymmetric.
+        """
+        p = self.p
+        return np.maximum(p.m / self.vol0, MIN_FILL * p.rho)
 
     def surface_area(self) -> float:
         """Total effective liquid surface area [m^2] (times the symmetry multiplicity)."""
@@ -155,7 +173,9 @@ class Simulation:
         m = self.models
         dt = m.dt_max
         if m.scheme == "explicit" and m.conduction:
-            dt = min(dt, max_explicit_dt(self.conductivity, self.heat_capacity, self.p.rho, self.h, m.explicit_safety))
+            alive = self.p.m > 0
+            dt = min(dt, max_explicit_dt(self.conductivity[alive], self.heat_capacity[alive],
+                                         self.conduction_density()[alive], self.h, m.explicit_safety))
         if m.transfer is not None and m.transfer.mass:
             loss = np.abs(self._rates_surface()[1])
             with np.errstate(divide="ignore"):
@@ -234,7 +254,8 @@ class Simulation:
         if m.scheme == "explicit" or not m.conduction:
             dT = heat_src.copy()
             if m.conduction:
-                dT += conduction_rate(p.T, self.conductivity, self.heat_capacity, p.m, p.rho, self.pairs, self.conduction_scale)
+                dT += conduction_rate(p.T, self.conductivity, self.heat_capacity, p.m, self.conduction_density(), self.pairs,
+                                      self.conduction_scale)
             T_new = p.T + dt * dT
         else:
             T_new = self._implicit_temperature(dt, heat_src, dq)
@@ -259,7 +280,8 @@ class Simulation:
         """
         p = self.p
         alive = p.m > 0
-        diag, off = conduction_matrix(self.conductivity, self.heat_capacity, p.m, p.rho, self.pairs, alive, self.conduction_scale)
+        diag, off = conduction_matrix(self.conductivity, self.heat_capacity, p.m, self.conduction_density(), self.pairs,
+                                      alive, self.conduction_scale)
         w = np.where(alive, p.m * self.heat_capacity, 1.0)
         dq = np.where(alive, dq, 0.0)
         d = w * (1.0 + dt * (diag - dq))
