@@ -28,6 +28,23 @@ def _density(m, indptr, j, w, w0):
     return out
 
 
+@njit(cache=True, parallel=True)
+def _kernel_sum(f, indptr, j, w):
+    n = indptr.size - 1
+    out = np.empty(n)
+    for i in prange(n):
+        s = 0.0
+        for k in range(indptr[i], indptr[i + 1]):
+            s += f[j[k]] * w[k]
+        out[i] = s
+    return out
+
+
+def kernel_sum(f: np.ndarray, pairs: PairList) -> np.ndarray:
+    """``sum_j f_j W_ij`` over the neighbours ``j != i`` (no self term); [f] m^-dim."""
+    return _kernel_sum(np.asarray(f, float), pairs.indptr, pairs.j, pairs.w)
+
+
 def density_summation(m: np.ndarray, pairs: PairList) -> np.ndarray:
     """Density by summation, eq 9: ``rho_i = sum_j m_j W_ij`` (self term included); kg m^-dim."""
     w0 = _w(0.0, pairs.h, pairs.dim)

@@ -45,18 +45,18 @@ def figure1(results: dict, path: Path) -> None:
     fig, ax = plt.subplots(1, 4, figsize=(17, 4))
     sph, ref = results["fig1-heatup"]
     for rows, style, name in ((ref, "-", "1-D"), (sph, "o", "SPH")):
-        kw = {"ms": 3, "mfc": "none"} if style == "o" else {}
-        ax[0].plot(_col(rows, "t_s"), _col(rows, "T_mean_K") - 273.15, style, label=f"{name} mean", **kw)
-        ax[0].plot(_col(rows, "t_s"), _col(rows, "T_surface_K") - 273.15, style, label=f"{name} surface", **kw)
+        kw = {"ms": 4, "mfc": "none", "markevery": max(1, len(rows) // 40)} if style == "o" else {}
+        ax[0].plot(_col(rows, "t_s"), _col(rows, "T_mean_K") - 273.15, style, color="C0", label=f"{name} mean", **kw)
+        ax[0].plot(_col(rows, "t_s"), _col(rows, "T_surface_K") - 273.15, style, color="C3", label=f"{name} surface", **kw)
     ax[0].set(xlabel="t / s", ylabel="T / °C", title="droplet heat-up (100 °C gas, 40 °C start)")
     sph, ref = results["fig1-d2law"]
     for rows, style, name in ((ref, "-", "1-D"), (sph, "o", "SPH")):
-        kw = {"ms": 3, "mfc": "none"} if style == "o" else {}
+        kw = {"ms": 4, "mfc": "none", "markevery": max(1, len(rows) // 40)} if style == "o" else {}
         ax[1].plot(_col(rows, "t_s"), (2e3 * _col(rows, "equivalent_radius_m")) ** 2, style, label=name, **kw)
     ax[1].set(xlabel="t / s", ylabel="d² / mm²", title="d²-law (60 °C)")
     sph, ref = results["fig1-basin"]
     for rows, style, name in ((ref, "-", "1-D"), (sph, "o", "SPH")):
-        kw = {"ms": 3, "mfc": "none"} if style == "o" else {}
+        kw = {"ms": 4, "mfc": "none", "markevery": max(1, len(rows) // 40)} if style == "o" else {}
         ax[2].plot(_col(rows, "t_s"), _col(rows, "T_surface_K") - 273.15, style, label=name, **kw)
         ax[3].plot(_col(rows, "t_s"), _col(rows, "evaporated_mass_kg_m2"), style, label=name, **kw)
     ax[2].set(xlabel="t / s", ylabel="surface T / °C", title="basin surface temperature (60 °C)")

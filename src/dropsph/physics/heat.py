@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.sparse as sp
+from numba import njit, prange
 
 from ..neighbours import PairList
 from ..operators import diffusion_rate
@@ -27,6 +28,24 @@ def conduction_rate(T, conductivity, heat_capacity, m, rho, pairs: PairList, sca
     return scale * diffusion_rate(T, conductivity, heat_capacity, m, rho, pairs)
 
 
+@njit(cache=True, parallel=True)
+def _pair_conductance(conductivity, heat_capacity, m, rho, indptr, j, r, dwdr, active, scale, c, diag):
+    n = indptr.size - 1
+    for i in prange(n):
+        d = 0.0
+        li = conductivity[i]
+        for k in range(indptr[i], indptr[i + 1]):
+            jj = j[k]
+            lj = conductivity[jj]
+            val = 0.0
+            if jj != i and active[i] and r[k] > 0.0 and li + lj > 0.0:
+                hm = 2.0 * li * lj / (li + lj)
+                val = scale * 2.0 / heat_capacity[i] * m[jj] / (rho[i] * rho[jj]) * hm * dwdr[k] / r[k]
+            c[k] = val
+            d -= val
+        diag[i] = d
+
+
 def conduction_matrix(conductivity, heat_capacity, m, rho, pairs: PairList, active=None, scale: float = 1.0):
     """Eq 11 as ``dT/dt = -(diag * T + off @ T)``, for backward-Euler steps.
 
@@ -34,17 +53,13 @@ def conduction_matrix(conductivity, heat_capacity, m, rho, pairs: PairList, acti
     layout (a column may repeat where several ghosts share a source; products sum them).
     Rows of particles that are not ``active`` are empty.
     """
-    i, j = pairs.i, pairs.j
-    lam_i, lam_j = conductivity[i], conductivity[j]
-    denom = lam_i + lam_j
-    hm = np.divide(2.0 * lam_i * lam_j, denom, out=np.zeros_like(denom), where=denom > 0)
-    r = np.where(pairs.r > 0, pairs.r, np.inf)
-    c = scale * 2.0 / heat_capacity[i] * m[j] / (rho[i] * rho[j]) * hm * pairs.dwdr / r  # <= 0
-    c = np.where(i != j, c, 0.0)
-    if active is not None:
-        c = np.where(active[i], c, 0.0)
-    diag = -np.bincount(i, weights=c, minlength=pairs.n)
-    off = sp.csr_matrix((c, j, pairs.indptr), shape=(pairs.n, pairs.n))
+    n = pairs.n
+    act = np.ones(n, dtype=np.bool_) if active is None else np.asarray(active, dtype=np.bool_)
+    c = np.empty(pairs.j.size)
+    diag = np.empty(n)
+    _pair_conductance(np.asarray(conductivity, float), np.asarray(heat_capacity, float), np.asarray(m, float),
+                      np.asarray(rho, float), pairs.indptr, pairs.j, pairs.r, pairs.dwdr, act, float(scale), c, diag)
+    off = sp.csr_matrix((c, pairs.j, pairs.indptr), shape=(n, n))
     return diag, off
 
 

@@ -32,7 +32,7 @@ import numpy as np
 from ..kernels import smoothing_length
 from ..lattice import ball, box
 from ..neighbours import Boundaries, PairList, build_pairs
-from ..operators import _correction_matrices, colour_gradient
+from ..operators import _correction_matrices, colour_gradient, kernel_sum
 
 BAND_THRESHOLD = 0.1  # |grad c| * h above which a particle belongs to the surface band
 
@@ -148,7 +148,7 @@ def receded_area(area, kappa, vol0, fill, pairs: PairList, spacing: float, cutof
 
     w0 = _w(0.0, pairs.h, pairs.dim)
     missing = np.clip(1.0 - fill, 0.0, 1.0) * vol0
-    num = missing * w0 + np.bincount(pairs.i, weights=missing[pairs.j] * pairs.w, minlength=pairs.n)
-    den = area * w0 + np.bincount(pairs.i, weights=area[pairs.j] * pairs.w, minlength=pairs.n)
+    num = missing * w0 + kernel_sum(missing, pairs)
+    den = area * w0 + kernel_sum(area, pairs)
     depth = np.divide(num, den, out=np.zeros_like(num), where=den > 0)
     return area * np.clip(1.0 - kappa * depth, 0.0, None)
