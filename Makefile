@@ -19,11 +19,12 @@ test: $(STAMP)
 	$(PY) -m pytest -q
 
 validate: $(STAMP)
-	$(PY) -m pytest -q -m validation
-	$(VENV)/bin/dropsph validate fig1 --out results/validate-fig1 --resolutions 8,10,14
+	$(VENV)/bin/dropsph validate fig1 --out results/validate-fig1 --resolutions 7,10,14
+	DROPSPH_VALIDATION_RECORD=results/validate-fig1/validation.json $(PY) -m pytest -q -m validation
 
 bench: $(STAMP)
 	$(PY) benchmarks/fig1.py
+	$(PY) benchmarks/convergence.py
 
 clean:
 	rm -rf $(VENV) runs results .pytest_cache

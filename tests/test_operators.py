@@ -40,10 +40,10 @@ def test_gradient_converges_at_second_order(dim):
     errors = {"corrected": [], "difference": []}
     for dx in spacings:
         x, pairs, vol, inner = lattice(dim, dx)
-        f = np.sin(2 * x[:, 0]) + x[:, 1] ** 3
+        f = x[:, 0] ** 3 + x[:, 0] * x[:, 1] ** 2 + x[:, 1] ** 3
         exact = np.zeros_like(x)
-        exact[:, 0] = 2 * np.cos(2 * x[:, 0])
-        exact[:, 1] = 3 * x[:, 1] ** 2
+        exact[:, 0] = 3 * x[:, 0] ** 2 + x[:, 1] ** 2
+        exact[:, 1] = 2 * x[:, 0] * x[:, 1] + 3 * x[:, 1] ** 2
         for form in errors:
             g = gradient(f, vol, pairs, form=form)
             errors[form].append(np.abs(g - exact)[inner].max())

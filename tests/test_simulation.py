@@ -119,3 +119,26 @@ def test_conduction_rate_vanishes_for_uniform_temperature():
     n = len(x)
     r = conduction_rate(np.full(n, 310.0), np.full(n, 0.6), np.full(n, 4180.0), np.full(n, 1e-9), np.full(n, 1000.0), pairs)
     assert np.allclose(r, 0.0, atol=1e-12)
+
+
+def test_fickian_diffusion_conserves_and_matches_erf():
+    from scipy.special import erf
+
+    from dropsph.operators import lattice_laplacian_factor
+    from dropsph.physics.diffusion import fickian_rate
+
+    D, l0 = 2.5e-5, 2e-4
+    x = (np.arange(-0.04, 0.04, l0) + 0.5 * l0)[:, None]
+    pairs = build_pairs(x, smoothing_length(l0))
+    vol = np.full(len(x), l0)
+    exact = lambda t: 5000.0 + 1000.0 * erf(x[:, 0] / (2 * np.sqrt(D * t)))  # noqa: E731
+    p = exact(1.0)
+    total0 = np.sum(vol * p)
+    dt = 0.1 * l0**2 / D
+    scale = lattice_laplacian_factor(1)
+    for _ in range(int(round(2.0 / dt))):
+        p = p + dt * fickian_rate(p, D, vol, pairs, scale)
+    t = 1.0 + int(round(2.0 / dt)) * dt
+    assert np.sum(vol * p) == pytest.approx(total0, rel=1e-13)
+    inner = np.abs(x[:, 0]) < 0.02
+    assert np.max(np.abs(p - exact(t))[inner]) < 0.5  # Pa, on a 2000 Pa step
