@@ -31,7 +31,7 @@ from .neighbours import Boundaries, build_pairs
 from .operators import lattice_laplacian_factor
 from .particles import Particles, Phase
 from .physics.heat import conduction_matrix, conduction_rate, max_explicit_dt
-from .physics.surface import receded_area, surface_calibration, surface_weight
+from .physics.surface import moved_surface_area, surface_calibration, surface_weight
 from .physics.transfer import TransferLaw
 from .properties import LiquidProperties
 
@@ -125,9 +125,9 @@ class Simulation:
 
         Particles do not move, so the colour and the area quadrature use the particles' initial
         volumes ``V0``: a particle keeps its share of the surface until its mass is gone (then it
-        leaves the colour), and one that gains mass by condensation gains no surface.  Where the
-        outer particles have partly evaporated the true surface lies further in, and a curved
-        surface has less area there (:func:`~dropsph.physics.surface.receded_area`).
+        leaves the colour).  Where the outer particles have partly evaporated the true surface lies
+        further in, where condensation overfilled them further out, and a curved surface has less
+        or more area there (:func:`~dropsph.physics.surface.moved_surface_area`).
         """
         if self._surface is None:
             p = self.p
@@ -137,7 +137,7 @@ class Simulation:
                 self._geometry_cache = (present, s, kappa)  # changes only when a particle leaves
             _, s, kappa = self._geometry_cache
             area = np.where(present, s * self.vol0, 0.0)
-            area = receded_area(area, kappa, np.where(present, self.vol0, 0.0), p.m / self.m0, self.pairs,
+            area = moved_surface_area(area, kappa, np.where(present, self.vol0, 0.0), p.m / self.m0, self.pairs,
                                 p.spacing, self.models.cutoff_spacings)
             self._surface = np.where(p.liquid & present, area, 0.0)
         return self._surface

@@ -128,14 +128,16 @@ def _flat_jump(dim, cutoff_spacings):
     return float(gn.sum() / width ** (dim - 1)), float(np.sum(below * gn) / gn.sum())
 
 
-def receded_area(area, kappa, vol0, fill, pairs: PairList, spacing: float, cutoff_spacings: float = 3.1):
-    """Surface areas [m^2] of fixed particles whose outer layer has partly evaporated.
+def moved_surface_area(area, kappa, vol0, fill, pairs: PairList, spacing: float, cutoff_spacings: float = 3.1):
+    """Surface areas [m^2] of fixed particles whose outer layer has partly evaporated (or grown
+    by condensation).
 
     ``area`` (N,) are the areas of the present particles (all counted full, colour 1), ``fill``
     (N,) the liquid fraction ``m / m0`` of each particle.  The true surface lies inside the
     present particles by the missing depth ``d_i``, the kernel-smoothed missing volume over the
-    kernel-smoothed surface area, ``d_i = sum_j V0_j (1 - fill_j) W_ij / sum_j A_j W_ij``; a
-    curved surface has less area there: ``A_i (1 - kappa_s d_i)``.  ``kappa`` (total curvature)
+    kernel-smoothed surface area, ``d_i = sum_j V0_j (1 - fill_j) W_ij / sum_j A_j W_ij`` (negative,
+    outside, where condensation overfilled them); a curved surface has ``A_i (1 - kappa_s d_i)``
+    there.  ``kappa`` (total curvature)
     is measured at the particles, a mean band depth ``b`` below the surface; the surface's own is
     ``kappa_s = kappa / (1 + kappa b / (dim - 1))``.
     """
@@ -147,7 +149,7 @@ def receded_area(area, kappa, vol0, fill, pairs: PairList, spacing: float, cutof
         kappa = kappa / np.maximum(1.0 + kappa * b / (dim - 1), 1e-3)
 
     w0 = _w(0.0, pairs.h, pairs.dim)
-    missing = np.clip(1.0 - fill, 0.0, 1.0) * vol0
+    missing = np.minimum(1.0 - fill, 1.0) * vol0  # negative where condensation overfilled a particle
     num = missing * w0 + kernel_sum(missing, pairs)
     den = area * w0 + kernel_sum(area, pairs)
     depth = np.divide(num, den, out=np.zeros_like(num), where=den > 0)
