@@ -105,6 +105,7 @@ class Simulation:
         self._rates = None
         self._T_face = None
         self._geometry_cache = None
+        self._last_face_mean = None
 
     # --- geometry -------------------------------------------------------------------------
     def liquid_volume(self) -> float:
@@ -207,10 +208,11 @@ class Simulation:
             return q, mdot, dq
         T = p.T[live]
         w = area[live]
-        T_face = T
-        for _ in range(2):  # coefficients at the mean surface temperature, then the face temperatures
-            alpha, beta = law.coefficients(float(np.sum(w * T_face) / np.sum(w)), diameter)
-            T_face, slope = self._face_temperature(T, alpha, beta)
+        # coefficients at the mean surface temperature of the last step (film properties vary slowly)
+        T_mean_face = self._last_face_mean if self._last_face_mean is not None else float(np.sum(w * T) / np.sum(w))
+        alpha, beta = law.coefficients(T_mean_face, diameter)
+        T_face, slope = self._face_temperature(T, alpha, beta)
+        self._last_face_mean = float(np.sum(w * T_face) / np.sum(w))
         qa, ma = law.fluxes(T_face, alpha, beta)
         mc = p.m[live] * self.heat_capacity[live]
         q[live] = w * qa / mc
@@ -234,7 +236,7 @@ class Simulation:
         b = surface_calibration(self.p.dim, self.models.cutoff_spacings).band_depth_spacings * self.p.spacing
         eps = 1e-3
         T_face = T.copy()
-        for _ in range(4 if lam > 0 else 1):
+        for _ in range(3 if lam > 0 else 1):
             q0 = law.fluxes(T_face, alpha, beta)[0]
             dqdT = (law.fluxes(T_face + eps, alpha, beta)[0] - q0) / eps
             if lam == 0:
