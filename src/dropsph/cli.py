@@ -40,8 +40,8 @@ def _cmd_run(args) -> int:
     print(f"run folder: {res.folder}")
     print(f"figure:     {res.folder / 'history.png'}")
     for key in ("heatup_time_s", "evaporation_constant_m2_s", "evaporated_mass_kg_m2", "final_T_surface_K", "wall_s"):
-        if key in s:
-            print(f"{key:26s} {s[key]}")
+        if key in s and s[key] == s[key]:  # skip NaN (not defined for this case)
+            print(f"{key:26s} {s[key]:.6g}")
     return 0
 
 
