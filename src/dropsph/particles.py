@@ -20,7 +20,8 @@ class Phase(IntEnum):
 
 @dataclass
 class Particles:
-    """Struct of arrays: ``x`` (N, dim) m, ``m`` kg, ``rho`` kg m^-dim, ``T`` K, ``phase`` int8; ``spacing`` m.
+    """Struct of arrays: ``x`` (N, dim) m, ``m`` kg, ``rho`` kg m^-dim, ``T`` K, ``phase`` int8;
+    ``spacing`` m; ``v`` (N, dim) m/s; ``body`` (N,) rigid-body index (-1: none).
 
     ``rho`` is the material density of fixed particles; the particle volume is ``V = m / rho``.
     """
@@ -31,9 +32,17 @@ class Particles:
     T: np.ndarray
     phase: np.ndarray
     spacing: float
+    v: np.ndarray | None = None
+    body: np.ndarray | None = None
+
+    def __post_init__(self):
+        if self.v is None:
+            self.v = np.zeros_like(self.x)
+        if self.body is None:
+            self.body = np.full(self.x.shape[0], -1, dtype=np.int64)
 
     @classmethod
-    def from_arrays(cls, x, phase, spacing: float, T, density, mass=None) -> "Particles":
+    def from_arrays(cls, x, phase, spacing: float, T, density, mass=None, velocity=None, body=None) -> "Particles":
         """Build particles from positions (N, dim) m, phases (N,) or one phase, spacing m,
         temperature K and density kg/m^3 (scalars or (N,)); the mass defaults to ``rho l0^dim``."""
         x = np.array(x, dtype=float, ndmin=2)
@@ -48,7 +57,9 @@ class Particles:
         if np.any(rho <= 0) or np.any(T <= 0):
             raise ValueError("density and temperature must be > 0")
         m = rho * spacing**dim if mass is None else np.broadcast_to(np.asarray(mass, float), (n,)).copy()
-        return cls(x=x, m=m, rho=rho, T=T, phase=phase, spacing=float(spacing))
+        v = np.zeros_like(x) if velocity is None else np.broadcast_to(np.asarray(velocity, float), x.shape).copy()
+        b = None if body is None else np.broadcast_to(np.asarray(body, np.int64), (n,)).copy()
+        return cls(x=x, m=m, rho=rho, T=T, phase=phase, spacing=float(spacing), v=v, body=b)
 
     @property
     def n(self) -> int:
@@ -73,4 +84,5 @@ class Particles:
         return (self.phase == Phase.LIQUID) | (self.phase == Phase.SOLID)
 
     def copy(self) -> "Particles":
-        return Particles(self.x.copy(), self.m.copy(), self.rho.copy(), self.T.copy(), self.phase.copy(), self.spacing)
+        return Particles(self.x.copy(), self.m.copy(), self.rho.copy(), self.T.copy(), self.phase.copy(), self.spacing,
+                         self.v.copy(), self.body.copy())

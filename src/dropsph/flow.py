@@ -1,0 +1,125 @@
+"""Moving-particle incompressible SPH: liquid by projection, suspended solids as rigid bodies.
+
+One step of :meth:`FlowSolver.step`, in this fixed order (Shao & Lo 2003; Koshizuka et al. 1998):
+
+1. neighbours at ``x^n``; accelerations ``a``: viscosity (eq 20), body force, pair forces (eq 22);
+2. predictor ``v* = v^n + dt a``, ``x* = x^n + dt v*``;
+3. neighbours at ``x*``; free surface from ``div r``; PPE (projection source, ``p = 0`` on the
+   free surface; by default the exact discrete projection ``D G p = -D v*/dt``) solved by
+   AMG-preconditioned CG;
+4. corrector ``v^{n+1} = v* - dt grad p / rho`` (eq 19), ``x^{n+1} = x^n + dt (v^n + v^{n+1})/2``;
+5. rigid bodies: each body's particles take the body's rigid velocity (momentum conserving) and
+   move rigidly from ``x^n`` (:mod:`dropsph.physics.rigid`).
+
+Solid particles take part in steps 1-4 as liquid.  SI units.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .kernels import smoothing_length
+from .neighbours import Boundaries, build_pairs
+from .operators import density_summation
+from .particles import Particles, Phase
+from .physics.pairwise import cohesion_acceleration
+from .physics.projection import (PressureSolver, divergence, exact_projection_matrix, free_surface, ppe_matrix,
+                                 pressure_acceleration, viscous_acceleration)
+from .physics.rigid import RigidBodies
+
+
+@dataclass
+class FlowModels:
+    """Flow settings: ``density`` kg m^-dim (rest density of the liquid), ``viscosity`` Pa s,
+    ``body_force`` (dim,) m s^-2, ``cohesion`` phase-pair strength table m s^-2 (eq 22) or None,
+    ``cutoff_spacings``, ``relax`` weight of the density-invariant source, ``free_surface_threshold``
+    (fraction of ``dim`` for ``div r``), ``tol`` of the PPE solve; ``ppe``: ``"exact"`` (the PPE
+    matrix is the product of the SPH divergence and eq 19's gradient, so the corrected velocity is
+    divergence-free to solver tolerance) or ``"shao-lo"`` (Shao & Lo's approximate Laplacian)."""
+
+    density: float = 998.0
+    viscosity: float = 1e-3
+    body_force: tuple = ()
+    cohesion: np.ndarray | None = None
+    cutoff_spacings: float = 3.1
+    relax: float = 0.0
+    free_surface_threshold: float = 0.75
+    tol: float = 1e-8
+    ppe: str = "exact"
+    solver: PressureSolver = field(default_factory=PressureSolver)
+
+
+class FlowSolver:
+    """Incompressible SPH of liquid and rigid solids (2-D or 3-D), see the module docstring."""
+
+    def __init__(self, particles: Particles, models: FlowModels, boundaries: Boundaries = Boundaries()):
+        self.p, self.models, self.boundaries = particles, models, boundaries
+        self.h = smoothing_length(particles.spacing, models.cutoff_spacings)
+        self.eta = 0.1 * self.h
+        self.t, self.steps = 0.0, 0
+        self.pressure = np.zeros(particles.n)
+        models.solver.tol = models.tol
+        in_body = particles.body >= 0
+        self.bodies = RigidBodies.from_particles(particles.x, particles.m, particles.body) if np.any(in_body) else None
+        self.last = {}
+
+    def _active(self):
+        ph = self.p.phase
+        return (ph == Phase.LIQUID) | (ph == Phase.SOLID)
+
+    def accelerations(self, pairs) -> np.ndarray:
+        p, m = self.p, self.models
+        a = viscous_acceleration(p.v, p.m, p.rho, m.viscosity, pairs, self.eta)
+        if len(m.body_force):
+            a += np.asarray(m.body_force, float)
+        if m.cohesion is not None:
+            a += cohesion_acceleration(p.phase, m.cohesion, pairs, p.spacing, 2.0 * self.h)
+        return a
+
+    def step(self, dt: float) -> None:
+        p, m = self.p, self.models
+        active = self._active()
+        pairs = build_pairs(p.x, self.h, self.boundaries, active=active)
+        v_star = p.v + dt * np.where(active[:, None], self.accelerations(pairs), 0.0)
+        x_star = p.x + dt * v_star
+        pairs_s = build_pairs(x_star, self.h, self.boundaries, active=active)
+        vol = p.m / p.rho
+        free = free_surface(vol, pairs_s, m.free_surface_threshold) | ~active
+        div_star = divergence(v_star, vol, pairs_s)
+        rhs = div_star / dt
+        if m.relax > 0:
+            rho_star = density_summation(p.m, pairs_s)
+            rhs = rhs + m.relax * (p.rho - rho_star) / (p.rho * dt * dt)
+        if m.ppe == "exact":
+            A, _, G = exact_projection_matrix(vol, p.m, p.rho, pairs_s, free)
+        elif m.ppe == "shao-lo":
+            A = ppe_matrix(vol, p.rho, pairs_s, self.eta, free)
+        else:
+            raise ValueError(f"ppe must be 'exact' or 'shao-lo', got {m.ppe!r}")
+        b = np.where(free, 0.0, -vol * rhs)
+        pres = m.solver.solve(A, b, x0=np.where(free, 0.0, self.pressure))
+        pres = np.where(free, 0.0, pres)
+        v_new = v_star + dt * pressure_acceleration(pres, p.m, p.rho, pairs_s)
+        v_new = np.where(active[:, None], v_new, p.v)
+        x_new = p.x + 0.5 * dt * (p.v + v_new)
+        if self.bodies is not None:
+            V, omega, v_new = self.bodies.rigid_velocities(x_new, v_new, p.m)
+            x_new, v_new = self.bodies.advance(V, omega, dt, x_new, v_new)
+        self.last = {"div_predictor": div_star, "free": free, "pairs": pairs_s, "v_star": v_star, "x_star": x_star}
+        p.x, p.v, self.pressure = x_new, v_new, pres
+        self.t += dt
+        self.steps += 1
+
+    def stable_dt(self, cfl: float = 0.25, visc: float = 0.125) -> float:
+        """Time-step limits [s]: CFL on the largest speed and force, and the viscous limit."""
+        p, m = self.p, self.models
+        vmax = float(np.max(np.linalg.norm(p.v, axis=1))) if p.n else 0.0
+        dt = np.inf
+        if vmax > 0:
+            dt = cfl * self.h / vmax
+        nu = m.viscosity / m.density
+        if nu > 0:
+            dt = min(dt, visc * self.h * self.h / nu)
+        return dt

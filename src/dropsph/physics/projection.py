@@ -1,0 +1,221 @@
+"""Incompressible SPH projection (Shao & Lo 2003, paper refs [12][13]; eq 19, 20).
+
+Predictor ``v* = v + dt a`` (viscosity eq 20, body and pair forces), a pressure Poisson
+equation (PPE)
+
+    sum_j 4 V_j / (rho_i + rho_j) * (p_i - p_j) r_ij dW_ij / (r_ij^2 + eta^2) = div v*_i / dt
+                                                       + relax (rho0 - rho*_i) / (rho0 dt^2)
+
+(the Shao & Lo Laplacian of ``p / rho`` with ``m_j`` written as ``V_j (rho_i + rho_j)/2`` so the
+matrix scaled by ``V_i`` is symmetric), ``p = 0`` on free-surface particles (detected by the
+divergence of position, ``div r < threshold * dim``), and the corrector ``v = v* - dt grad p /
+rho`` with the symmetric pressure gradient of eq 19.  ``relax = 0`` is the divergence-free source
+(Cummins & Rudman 1999); ``relax > 0`` mixes in the density-invariant source.  Besides Shao &
+Lo's approximate Laplacian, :func:`exact_projection_matrix` builds the PPE as the product of
+the SPH divergence and eq 19's gradient, which makes the corrected velocity divergence-free to
+the solver tolerance (the approximate form removes only part of it: its Laplacian and the
+divergence of the gradient differ by a few per cent even for smooth fields).  The PPE is solved
+with pyamg's smoothed-aggregation multigrid as a preconditioner of conjugate gradients, warm
+started from the previous pressure.  Units: p Pa, v m/s, rho kg m^-dim, t s.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pyamg
+import scipy.sparse as sp
+from numba import njit, prange
+
+from ..neighbours import PairList
+
+
+@njit(cache=True, parallel=True)
+def _div_r(vol, indptr, j, r, dwdr):
+    n = indptr.size - 1
+    out = np.zeros(n)
+    for i in prange(n):
+        s = 0.0
+        for k in range(indptr[i], indptr[i + 1]):
+            s -= vol[j[k]] * r[k] * dwdr[k]
+        out[i] = s
+    return out
+
+
+def divergence_of_position(vol, pairs: PairList) -> np.ndarray:
+    """``div r_i = -sum_j V_j r_ij dW_ij`` (N,): ``dim`` inside a body, less near a free surface."""
+    return _div_r(np.asarray(vol, float), pairs.indptr, pairs.j, pairs.r, pairs.dwdr)
+
+
+def free_surface(vol, pairs: PairList, threshold: float = 0.75) -> np.ndarray:
+    """Free-surface particles (N,) bool: ``div r < threshold * dim`` (Lee et al. 2008)."""
+    return divergence_of_position(vol, pairs) < threshold * pairs.dim
+
+
+@njit(cache=True, parallel=True)
+def _divergence(v, vol, indptr, j, sign, xij, r, dwdr):
+    n = indptr.size - 1
+    dim = xij.shape[1]
+    out = np.zeros(n)
+    for i in prange(n):
+        s = 0.0
+        for k in range(indptr[i], indptr[i + 1]):
+            if r[k] <= 0.0:
+                continue
+            c = vol[j[k]] * dwdr[k] / r[k]
+            for a in range(dim):
+                s += c * (v[j[k], a] * sign[k, a] - v[i, a]) * xij[k, a]
+        out[i] = s
+    return out
+
+
+def divergence(v, vol, pairs: PairList) -> np.ndarray:
+    """``div v_i = sum_j V_j (v_j - v_i) . grad_i W_ij`` (N,) [1/s]; mirror ghosts flip components."""
+    return _divergence(np.asarray(v, float), np.asarray(vol, float), pairs.indptr, pairs.j, pairs.sign,
+                       pairs.xij, pairs.r, pairs.dwdr)
+
+
+@njit(cache=True, parallel=True)
+def _pressure_acc(p, m, rho, indptr, j, xij, r, dwdr, out):
+    n = indptr.size - 1
+    dim = xij.shape[1]
+    for i in prange(n):
+        for a in range(dim):
+            out[i, a] = 0.0
+        pi_ = p[i] / (rho[i] * rho[i])
+        for k in range(indptr[i], indptr[i + 1]):
+            if r[k] <= 0.0:
+                continue
+            jj = j[k]
+            c = -m[jj] * (pi_ + p[jj] / (rho[jj] * rho[jj])) * dwdr[k] / r[k]
+            for a in range(dim):
+                out[i, a] += c * xij[k, a]
+
+
+def pressure_acceleration(p, m, rho, pairs: PairList) -> np.ndarray:
+    """``-grad p / rho`` of eq 19 (N, dim) [m s^-2]: ``-sum_j m_j (p_i/rho_i^2 + p_j/rho_j^2) grad_i W_ij``."""
+    out = np.zeros((pairs.n, pairs.dim))
+    _pressure_acc(np.asarray(p, float), np.asarray(m, float), np.asarray(rho, float), pairs.indptr, pairs.j,
+                  pairs.xij, pairs.r, pairs.dwdr, out)
+    return out
+
+
+@njit(cache=True, parallel=True)
+def _viscous_acc(v, m, rho, mu, indptr, j, sign, xij, r, dwdr, eta2, out):
+    n = indptr.size - 1
+    dim = xij.shape[1]
+    for i in prange(n):
+        for a in range(dim):
+            out[i, a] = 0.0
+        for k in range(indptr[i], indptr[i + 1]):
+            if r[k] <= 0.0:
+                continue
+            jj = j[k]
+            rs = rho[i] + rho[jj]
+            # x_ij . grad_i W = r dW/dr
+            c = 4.0 * m[jj] * (mu[i] + mu[jj]) * r[k] * dwdr[k] / (rs * rs * (r[k] * r[k] + eta2))
+            for a in range(dim):
+                out[i, a] += c * (v[i, a] - v[jj, a] * sign[k, a])
+
+
+def viscous_acceleration(v, m, rho, mu, pairs: PairList, eta: float) -> np.ndarray:
+    """Viscous term of eq 20 (Morris et al. 1997 form, paper ref [12]) (N, dim) [m s^-2];
+    ``mu`` Pa s, ``eta`` m (``0.1 h`` usual)."""
+    out = np.zeros((pairs.n, pairs.dim))
+    _viscous_acc(np.asarray(v, float), np.asarray(m, float), np.asarray(rho, float),
+                 np.broadcast_to(np.asarray(mu, float), (pairs.n,)).copy(), pairs.indptr, pairs.j, pairs.sign,
+                 pairs.xij, pairs.r, pairs.dwdr, float(eta) ** 2, out)
+    return out
+
+
+@njit(cache=True, parallel=True)
+def _ppe(vol, rho, indptr, j, r, dwdr, eta2, fixed, c, diag):
+    n = indptr.size - 1
+    for i in prange(n):
+        d = 0.0
+        for k in range(indptr[i], indptr[i + 1]):
+            jj = j[k]
+            val = 0.0
+            if not fixed[i] and jj != i and r[k] > 0.0:
+                # V_i times the Laplacian coefficient (<= 0): -Laplacian is positive definite
+                val = 4.0 * vol[i] * vol[jj] / (rho[i] + rho[jj]) * r[k] * dwdr[k] / (r[k] * r[k] + eta2)
+                d -= val
+                if fixed[jj]:
+                    val = 0.0  # p_j = 0 is known: it drops out of the row
+            c[k] = val
+        diag[i] = 1.0 if fixed[i] else d
+
+
+def ppe_matrix(vol, rho, pairs: PairList, eta: float, free: np.ndarray) -> sp.csr_matrix:
+    """Symmetric positive definite PPE matrix ``V_i (-Laplacian)`` (N, N); free-surface rows are identity."""
+    n = pairs.n
+    c = np.empty(pairs.j.size)
+    diag = np.empty(n)
+    _ppe(np.asarray(vol, float), np.asarray(rho, float), pairs.indptr, pairs.j, pairs.r, pairs.dwdr,
+         float(eta) ** 2, np.asarray(free, np.bool_), c, diag)
+    off = sp.csr_matrix((c, pairs.j, pairs.indptr), shape=(n, n))
+    off.sum_duplicates()
+    return (off + sp.diags(diag)).tocsr()
+
+
+class PressureSolver:
+    """PPE solver: smoothed-aggregation AMG preconditioning conjugate gradients, warm started.
+
+    ``tol``: relative residual; the number of iterations and the residual of the last solve are
+    kept in ``iterations`` and ``residual``.
+    """
+
+    def __init__(self, tol: float = 1e-8, maxiter: int = 200):
+        self.tol, self.maxiter = tol, maxiter
+        self.iterations, self.residual = 0, 0.0
+
+    def solve(self, A: sp.csr_matrix, b: np.ndarray, x0: np.ndarray | None = None) -> np.ndarray:
+        ml = pyamg.smoothed_aggregation_solver(A, symmetry="symmetric", max_coarse=50)
+        res: list[float] = []
+        x = ml.solve(b, x0=x0, tol=self.tol, maxiter=self.maxiter, accel="cg", residuals=res)
+        self.iterations = len(res) - 1
+        nb = np.linalg.norm(b)
+        self.residual = float(np.linalg.norm(b - A @ x) / nb) if nb > 0 else 0.0
+        if self.residual > 1e3 * self.tol:
+            raise RuntimeError(f"pressure Poisson solve did not converge (relative residual {self.residual:.3g})")
+        return x
+
+
+def divergence_matrix(vol, pairs: PairList) -> sp.csr_matrix:
+    """Sparse ``D`` (N, N*dim) with ``(D v.ravel())_i = div v_i`` of :func:`divergence`."""
+    n, dim = pairs.n, pairs.dim
+    grad = pairs.xij * np.where(pairs.r > 0, pairs.dwdr / np.where(pairs.r > 0, pairs.r, 1.0), 0.0)[:, None]
+    vj = vol[pairs.j][:, None] * grad
+    rows = np.repeat(pairs.i, dim)
+    cols_j = (pairs.j[:, None] * dim + np.arange(dim)).ravel()
+    cols_i = (pairs.i[:, None] * dim + np.arange(dim)).ravel()
+    data = np.concatenate([(vj * pairs.sign).ravel(), -vj.ravel()])
+    return sp.csr_matrix((data, (np.concatenate([rows, rows]), np.concatenate([cols_j, cols_i]))), shape=(n, n * dim))
+
+
+def gradient_matrix(m, rho, pairs: PairList) -> sp.csr_matrix:
+    """Sparse ``G`` (N*dim, N) with ``(G p).reshape(N, dim)`` equal to :func:`pressure_acceleration`."""
+    n, dim = pairs.n, pairs.dim
+    grad = pairs.xij * np.where(pairs.r > 0, pairs.dwdr / np.where(pairs.r > 0, pairs.r, 1.0), 0.0)[:, None]
+    mj = m[pairs.j][:, None]
+    rows = (pairs.i[:, None] * dim + np.arange(dim)).ravel()
+    data_j = (-mj / rho[pairs.j][:, None] ** 2 * grad).ravel()
+    data_i = (-mj / rho[pairs.i][:, None] ** 2 * grad).ravel()
+    cols_j = np.repeat(pairs.j, dim)
+    cols_i = np.repeat(pairs.i, dim)
+    return sp.csr_matrix((np.concatenate([data_j, data_i]), (np.concatenate([rows, rows]), np.concatenate([cols_j, cols_i]))),
+                         shape=(n * dim, n))
+
+
+def exact_projection_matrix(vol, m, rho, pairs: PairList, free: np.ndarray):
+    """``A = V D G`` (N, N) and ``D``, ``G``: solving ``A p = -V D v*/dt`` makes the corrected
+    velocity divergence-free (in the sense of :func:`divergence`) on every particle that is not
+    on the free surface.  For equal densities ``rho G`` is the ``V``-adjoint of ``D`` (eq 19's
+    symmetric form; ``G p = -grad p / rho``), so ``A = rho G^T V G`` is symmetric positive semi-definite; free-surface rows and columns
+    become the identity (``p = 0`` there)."""
+    D = divergence_matrix(vol, pairs)
+    G = gradient_matrix(m, rho, pairs)
+    A = (sp.diags(vol) @ D @ G).tocsr()
+    keep = sp.diags((~free).astype(float))
+    A = (keep @ A @ keep + sp.diags(free.astype(float))).tocsr()
+    A.eliminate_zeros()
+    return A, D, G

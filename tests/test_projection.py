@@ -1,0 +1,95 @@
+import numpy as np
+import pytest
+
+from dropsph import Particles, Phase, lattice
+from dropsph.flow import FlowModels, FlowSolver
+from dropsph.kernels import smoothing_length
+from dropsph.neighbours import build_pairs
+from dropsph.operators import density_summation
+from dropsph.physics.projection import (PressureSolver, divergence, exact_projection_matrix, free_surface,
+                                        ppe_matrix, pressure_acceleration)
+
+L0 = 0.25e-3
+RHO = 998.0
+
+
+def patch(n=20, noise=0.0, rng=None, velocity=None):
+    x = lattice.box([0, 0], [n * L0, n * L0], L0)
+    if noise:
+        x = x + rng.normal(0, noise * L0, x.shape)
+    return Particles.from_arrays(x, Phase.LIQUID, L0, 300.0, RHO, velocity=velocity)
+
+
+def swirl(x, n=20, amplitude=1e-3):
+    k = 2 * np.pi / (n * L0)
+    return amplitude * np.stack([np.sin(k * x[:, 1]) * np.cos(2 * k * x[:, 0]),
+                                 np.cos(k * x[:, 0] + 0.3) * np.sin(3 * k * x[:, 1])], axis=1)
+
+
+def test_exact_ppe_is_symmetric_and_consistent_with_the_operators(rng):
+    p = patch(noise=0.05, rng=rng)
+    pairs = build_pairs(p.x, smoothing_length(L0))
+    vol = p.volume
+    free = free_surface(vol, pairs)
+    A, D, G = exact_projection_matrix(vol, p.m, p.rho, pairs, free)
+    assert abs(A - A.T).max() <= 1e-12 * abs(A).max()
+    v = rng.normal(size=p.x.shape)
+    q = rng.normal(size=p.n)
+    assert np.allclose(D @ v.ravel(), divergence(v, vol, pairs))
+    assert np.allclose((G @ q).reshape(p.n, 2), pressure_acceleration(q, p.m, p.rho, pairs))
+    assert 0 < free.sum() < p.n
+
+
+@pytest.mark.parametrize("ppe, reduction", [("exact", 1e-2), ("shao-lo", None)])
+def test_projection_reduces_the_predictor_divergence(rng, ppe, reduction):
+    p = patch(noise=0.05, rng=rng)
+    p.v = swirl(p.x)
+    solver = FlowSolver(p, FlowModels(viscosity=0.0, ppe=ppe, tol=1e-10))
+    solver.step(1e-4)
+    last = solver.last
+    free = last["free"]
+    before = np.sqrt(np.mean(last["div_predictor"][~free] ** 2))
+    after = np.sqrt(np.mean(divergence(solver.p.v, p.volume, last["pairs"])[~free] ** 2))
+    if reduction is not None:
+        assert after < reduction * before  # at least two orders of magnitude
+    else:
+        assert after < before  # Shao & Lo's approximate projection: a partial reduction
+
+
+def test_patch_at_rest_with_pressure_only_stays_at_rest():
+    p = patch(n=12)
+    x0 = p.x.copy()
+    solver = FlowSolver(p, FlowModels(viscosity=0.0))
+    for _ in range(1000):
+        solver.step(1e-4)
+    assert np.max(np.linalg.norm(p.x - x0, axis=1)) < 0.01 * L0
+
+
+def closed_body_volume(p):
+    pairs = build_pairs(p.x, smoothing_length(L0))
+    return float(np.sum(p.m / density_summation(p.m, pairs)))
+
+
+@pytest.mark.parametrize("steps", [300, pytest.param(10_000, marks=pytest.mark.validation)])
+def test_closed_liquid_body_keeps_its_volume(steps):
+    p = patch(n=12)
+    p.v = swirl(p.x, n=12, amplitude=2e-3)
+    v0 = closed_body_volume(p)
+    solver = FlowSolver(p, FlowModels(viscosity=1e-3))
+    for _ in range(steps):
+        solver.step(2e-4)
+    assert abs(closed_body_volume(p) / v0 - 1) < 0.01
+    moved = np.max(np.linalg.norm(p.v, axis=1))
+    assert moved > 0  # it did flow
+
+
+def test_pressure_solver_reports_iterations():
+    s = PressureSolver(tol=1e-10)
+    p = patch(n=10)
+    pairs = build_pairs(p.x, smoothing_length(L0))
+    free = free_surface(p.volume, pairs)
+    A = ppe_matrix(p.volume, p.rho, pairs, 0.1 * pairs.h, free)
+    b = np.where(free, 0.0, 1.0)
+    x = s.solve(A, b)
+    assert s.iterations > 0 and s.residual < 1e-9
+    assert np.all(x[~free] > 0)  # -Laplacian p = positive source gives positive pressure
