@@ -164,7 +164,7 @@ class PressureSolver:
     kept in ``iterations`` and ``residual``.
     """
 
-    def __init__(self, tol: float = 1e-8, maxiter: int = 200):
+    def __init__(self, tol: float = 1e-8, maxiter: int = 1000):
         self.tol, self.maxiter = tol, maxiter
         self.iterations, self.residual = 0, 0.0
 
