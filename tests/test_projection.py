@@ -93,3 +93,35 @@ def test_pressure_solver_reports_iterations():
     x = s.solve(A, b)
     assert s.iterations > 0 and s.residual < 1e-9
     assert np.all(x[~free] > 0)  # -Laplacian p = positive source gives positive pressure
+
+
+def test_neutrally_buoyant_disc_in_liquid_at_rest_stays_at_rest():
+    x = lattice.box([0, 0], [14 * L0, 14 * L0], L0)
+    centre = np.array([7 * L0, 7 * L0])
+    in_disc = np.linalg.norm(x - centre, axis=1) < 3 * L0
+    p = Particles.from_arrays(x, np.where(in_disc, Phase.SOLID, Phase.LIQUID), L0, 300.0, RHO,
+                              body=np.where(in_disc, 0, -1))
+    x0 = p.x.copy()
+    solver = FlowSolver(p, FlowModels(viscosity=1e-3))
+    for _ in range(200):
+        solver.step(1e-3)
+    assert np.max(np.linalg.norm(p.x - x0, axis=1)) < 1e-6 * L0
+    d = np.linalg.norm(p.x[in_disc][:, None] - p.x[in_disc][None], axis=-1)
+    d0 = np.linalg.norm(x0[in_disc][:, None] - x0[in_disc][None], axis=-1)
+    assert np.max(np.abs(d - d0)) < 1e-10 * d0.max()
+
+
+@pytest.mark.validation
+def test_square_patch_with_cohesion_relaxes_to_a_disc():
+    from scipy.spatial import ConvexHull
+
+    from dropsph.physics.pairwise import strength_table
+
+    p = patch(n=20)
+    solver = FlowSolver(p, FlowModels(viscosity=1e-3, cohesion=strength_table(50 * L0)))
+    hull = ConvexHull(p.x)
+    assert 4 * np.pi * hull.volume / hull.area**2 == pytest.approx(np.pi / 4)  # a square
+    while solver.t < 2.5:
+        solver.step(min(solver.stable_dt(), 5e-3))
+    hull = ConvexHull(p.x)
+    assert 4 * np.pi * hull.volume / hull.area**2 > 0.95
