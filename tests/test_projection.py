@@ -83,15 +83,17 @@ def test_closed_liquid_body_keeps_its_volume(steps):
     assert moved > 0  # it did flow
 
 
-def test_pressure_solver_reports_iterations():
-    s = PressureSolver(tol=1e-10)
+@pytest.mark.parametrize("method", ["direct", "amg"])
+def test_pressure_solver_methods(method):
+    s = PressureSolver(tol=1e-10, method=method)
     p = patch(n=10)
     pairs = build_pairs(p.x, smoothing_length(L0))
     free = free_surface(p.volume, pairs)
     A = ppe_matrix(p.volume, p.rho, pairs, 0.1 * pairs.h, free)
     b = np.where(free, 0.0, 1.0)
     x = s.solve(A, b)
-    assert s.iterations > 0 and s.residual < 1e-9
+    assert s.residual < 1e-9
+    assert (s.iterations > 0) == (method == "amg")
     assert np.all(x[~free] > 0)  # -Laplacian p = positive source gives positive pressure
 
 

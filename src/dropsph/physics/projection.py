@@ -16,7 +16,7 @@ the SPH divergence and eq 19's gradient, which makes the corrected velocity dive
 the solver tolerance (the approximate form removes only part of it: its Laplacian and the
 divergence of the gradient differ by a few per cent even for smooth fields).  The PPE is solved
 with pyamg's smoothed-aggregation multigrid as a preconditioner of conjugate gradients, warm
-started from the previous pressure.  Units: p Pa, v m/s, rho kg m^-dim, t s.
+started from the previous pressure, or by sparse LU for small systems.  Units: p Pa, v m/s, rho kg m^-dim, t s.
 """
 
 from __future__ import annotations
@@ -24,6 +24,7 @@ from __future__ import annotations
 import numpy as np
 import pyamg
 import scipy.sparse as sp
+import scipy.sparse.linalg as spla
 from numba import njit, prange
 
 from ..neighbours import PairList
@@ -158,24 +159,34 @@ def ppe_matrix(vol, rho, pairs: PairList, eta: float, free: np.ndarray) -> sp.cs
 
 
 class PressureSolver:
-    """PPE solver: smoothed-aggregation AMG preconditioning conjugate gradients, warm started.
+    """PPE solver, one pluggable object configured once.
 
-    ``tol``: relative residual; the number of iterations and the residual of the last solve are
-    kept in ``iterations`` and ``residual``.
+    ``method``: ``"direct"`` (sparse LU, SuperLU), ``"amg"`` (pyamg smoothed-aggregation AMG as the
+    preconditioner of conjugate gradients, warm started) or ``"auto"`` (direct up to
+    ``direct_limit`` unknowns, where it is much faster for the exact PPE's wide stencil; AMG
+    above).  ``tol``: relative residual of the iterative solve.  ``iterations`` and ``residual``
+    of the last solve are kept.
     """
 
-    def __init__(self, tol: float = 1e-8, maxiter: int = 1000):
-        self.tol, self.maxiter = tol, maxiter
+    def __init__(self, tol: float = 1e-8, maxiter: int = 1000, method: str = "auto", direct_limit: int = 30000):
+        if method not in ("auto", "direct", "amg"):
+            raise ValueError(f"PPE solver method must be 'auto', 'direct' or 'amg', got {method!r}")
+        self.tol, self.maxiter, self.method, self.direct_limit = tol, maxiter, method, direct_limit
         self.iterations, self.residual = 0, 0.0
 
     def solve(self, A: sp.csr_matrix, b: np.ndarray, x0: np.ndarray | None = None) -> np.ndarray:
-        ml = pyamg.smoothed_aggregation_solver(A, symmetry="symmetric", max_coarse=50)
-        res: list[float] = []
-        x = ml.solve(b, x0=x0, tol=self.tol, maxiter=self.maxiter, accel="cg", residuals=res)
-        self.iterations = len(res) - 1
+        direct = self.method == "direct" or (self.method == "auto" and A.shape[0] <= self.direct_limit)
+        if direct:
+            x = spla.spsolve(A.tocsc(), b)
+            self.iterations = 0
+        else:
+            ml = pyamg.smoothed_aggregation_solver(A, symmetry="symmetric", max_coarse=50)
+            res: list[float] = []
+            x = ml.solve(b, x0=x0, tol=self.tol, maxiter=self.maxiter, accel="cg", residuals=res)
+            self.iterations = len(res) - 1
         nb = np.linalg.norm(b)
         self.residual = float(np.linalg.norm(b - A @ x) / nb) if nb > 0 else 0.0
-        if self.residual > 1e3 * self.tol:
+        if not np.all(np.isfinite(x)) or self.residual > 1e3 * self.tol:
             raise RuntimeError(f"pressure Poisson solve did not converge (relative residual {self.residual:.3g})")
         return x
 
