@@ -70,12 +70,12 @@ def closed_body_volume(p):
     return float(np.sum(p.m / density_summation(p.m, pairs)))
 
 
-@pytest.mark.parametrize("steps", [300, pytest.param(10_000, marks=pytest.mark.validation)])
-def test_closed_liquid_body_keeps_its_volume(steps):
+@pytest.mark.parametrize("steps, shifting", [(300, 0.0), (300, 2.0), pytest.param(10_000, 0.0, marks=pytest.mark.validation)])
+def test_closed_liquid_body_keeps_its_volume(steps, shifting):
     p = patch(n=12)
     p.v = swirl(p.x, n=12, amplitude=2e-3)
     v0 = closed_body_volume(p)
-    solver = FlowSolver(p, FlowModels(viscosity=1e-3))
+    solver = FlowSolver(p, FlowModels(viscosity=1e-3, shifting=shifting))
     for _ in range(steps):
         solver.step(2e-4)
     assert abs(closed_body_volume(p) / v0 - 1) < 0.01
@@ -127,3 +127,25 @@ def test_square_patch_with_cohesion_relaxes_to_a_disc():
         solver.step(min(solver.stable_dt(), 5e-3))
     hull = ConvexHull(p.x)
     assert 4 * np.pi * hull.volume / hull.area**2 > 0.95
+
+
+def test_particle_shifting_evens_out_a_disordered_patch(rng):
+    from scipy.spatial import ConvexHull
+
+    from dropsph.physics.shifting import shifting_displacement
+
+    p = patch(n=16, noise=0.2, rng=rng)
+    h = smoothing_length(L0)
+
+    def concentration_spread(x):
+        pairs = build_pairs(x, h)
+        free = free_surface(p.volume, pairs)
+        c = density_summation(p.volume, pairs)  # particle concentration sum_j V_j W_ij
+        return np.std(c[~free]) / np.mean(c[~free])
+
+    x = p.x.copy()
+    for _ in range(30):
+        pairs = build_pairs(x, h)
+        x = x + shifting_displacement(p.volume, pairs, free_surface(p.volume, pairs), 0.2 * L0**2, L0)
+    assert concentration_spread(x) < 0.5 * concentration_spread(p.x)
+    assert ConvexHull(x).volume < 1.02 * ConvexHull(p.x).volume  # the free surface does not swell

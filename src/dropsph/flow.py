@@ -7,7 +7,8 @@ One step of :meth:`FlowSolver.step`, in this fixed order (Shao & Lo 2003; Koshiz
 3. neighbours at ``x*``; free surface from ``div r``; PPE (projection source, ``p = 0`` on the
    free surface; by default the exact discrete projection ``D G p = -D v*/dt``) solved by
    AMG-preconditioned CG;
-4. corrector ``v^{n+1} = v* - dt grad p / rho`` (eq 19), ``x^{n+1} = x^n + dt (v^n + v^{n+1})/2``;
+4. corrector ``v^{n+1} = v* - dt grad p / rho`` (eq 19), ``x^{n+1} = x^n + dt (v^n + v^{n+1})/2``,
+   plus optional particle shifting (:mod:`dropsph.physics.shifting`) of liquid particles;
 5. rigid bodies: each body's particles take the body's rigid velocity (momentum conserving) and
    move rigidly from ``x^n`` (:mod:`dropsph.physics.rigid`).
 
@@ -28,6 +29,7 @@ from .physics.pairwise import cohesion_acceleration
 from .physics.projection import (PressureSolver, divergence, exact_projection_matrix, free_surface, ppe_matrix,
                                  pressure_acceleration, viscous_acceleration)
 from .physics.rigid import RigidBodies
+from .physics.shifting import shifting_displacement
 
 
 @dataclass
@@ -37,7 +39,8 @@ class FlowModels:
     ``cutoff_spacings``, ``relax`` weight of the density-invariant source, ``free_surface_threshold``
     (fraction of ``dim`` for ``div r``), ``tol`` of the PPE solve; ``ppe``: ``"exact"`` (the PPE
     matrix is the product of the SPH divergence and eq 19's gradient, so the corrected velocity is
-    divergence-free to solver tolerance) or ``"shao-lo"`` (Shao & Lo's approximate Laplacian)."""
+    divergence-free to solver tolerance) or ``"shao-lo"`` (Shao & Lo's approximate Laplacian);
+    ``shifting``: coefficient ``A`` of Lind et al.'s particle shifting (0: off; about 2 in long runs)."""
 
     density: float = 998.0
     viscosity: float = 1e-3
@@ -48,6 +51,7 @@ class FlowModels:
     free_surface_threshold: float = 0.75
     tol: float = 1e-8
     ppe: str = "exact"
+    shifting: float = 0.0
     solver: PressureSolver = field(default_factory=PressureSolver)
 
 
@@ -104,6 +108,10 @@ class FlowSolver:
         v_new = v_star + dt * pressure_acceleration(pres, p.m, p.rho, pairs_s)
         v_new = np.where(active[:, None], v_new, p.v)
         x_new = p.x + 0.5 * dt * (p.v + v_new)
+        if m.shifting > 0:
+            vmax = float(np.max(np.linalg.norm(v_new, axis=1))) if p.n else 0.0
+            shift = shifting_displacement(vol, pairs_s, free & active, m.shifting * self.h * vmax * dt, p.spacing)
+            x_new = x_new + np.where((active & (p.body < 0))[:, None], shift, 0.0)
         if self.bodies is not None:
             V, omega, v_new = self.bodies.rigid_velocities(x_new, v_new, p.m)
             x_new, v_new = self.bodies.advance(V, omega, dt, x_new, v_new)
