@@ -10,7 +10,8 @@ One step of :meth:`FlowSolver.step`, in this fixed order (Shao & Lo 2003; Koshiz
 4. corrector ``v^{n+1} = v* - dt grad p / rho`` (eq 19), ``x^{n+1} = x^n + dt (v^n + v^{n+1})/2``,
    plus optional particle shifting (:mod:`dropsph.physics.shifting`) of liquid particles;
 5. rigid bodies: each body's particles take the body's rigid velocity (momentum conserving) and
-   move rigidly from ``x^n`` (:mod:`dropsph.physics.rigid`).
+   move rigidly from ``x^n`` (:mod:`dropsph.physics.rigid`);
+6. evaporation of liquid surface particles (:mod:`dropsph.physics.evaporation`), if set.
 
 Solid particles take part in steps 1-4 as liquid.  SI units.
 """
@@ -40,7 +41,9 @@ class FlowModels:
     (fraction of ``dim`` for ``div r``), ``tol`` of the PPE solve; ``ppe``: ``"exact"`` (the PPE
     matrix is the product of the SPH divergence and eq 19's gradient, so the corrected velocity is
     divergence-free to solver tolerance) or ``"shao-lo"`` (Shao & Lo's approximate Laplacian);
-    ``shifting``: coefficient ``A`` of Lind et al.'s particle shifting (0: off; about 2 in long runs)."""
+    ``shifting``: coefficient ``A`` of Lind et al.'s particle shifting (0: off; about 2 in long runs);
+    ``evaporation``: e.g. :class:`~dropsph.physics.evaporation.ScaledEvaporation`, applied after the
+    corrector (None: no drying)."""
 
     density: float = 998.0
     viscosity: float = 1e-3
@@ -52,6 +55,7 @@ class FlowModels:
     tol: float = 1e-8
     ppe: str = "exact"
     shifting: float = 0.0
+    evaporation: object = None
     solver: PressureSolver = field(default_factory=PressureSolver)
 
 
@@ -115,6 +119,9 @@ class FlowSolver:
         if self.bodies is not None:
             V, omega, v_new = self.bodies.rigid_velocities(x_new, v_new, p.m)
             x_new, v_new = self.bodies.advance(V, omega, dt, x_new, v_new)
+        if m.evaporation is not None:
+            p.x = x_new
+            m.evaporation.apply(p, build_pairs(x_new, self.h, self.boundaries, active=active), dt)
         self.last = {"div_predictor": div_star, "free": free, "pairs": pairs_s, "v_star": v_star, "x_star": x_star}
         p.x, p.v, self.pressure = x_new, v_new, pres
         self.t += dt

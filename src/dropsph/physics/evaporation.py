@@ -1,0 +1,66 @@
+"""Free-surface evaporation of moving liquid particles through CSF surface weights (paper eq 15).
+
+With the gas omitted, each liquid particle loses ``dm_i/dt = -A_i m''`` with its surface area
+``A_i = V_i s_i`` (:func:`~dropsph.physics.surface.surface_weight`, colour 1 on liquid and solid
+particles, so liquid shielded by solids does not evaporate).  ``m''`` [kg m^-2 s^-1] comes from
+the surface law of eq 15 or, as in the paper's suspension runs, from the drying-rate scaling
+"five layers of liquid particles would evaporate on a flat surface within a second":
+``m'' = layers * l0 * rho / period``.  A liquid particle whose mass reaches zero is removed; the
+mass it lost is booked as evaporated (liquid lost = mass evaporated, to round-off).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..neighbours import PairList
+from ..particles import Phase
+from .surface import moved_surface_area, surface_weight
+
+
+def scaled_flux(spacing: float, density: float, layers: float = 5.0, period: float = 1.0) -> float:
+    """Evaporation flux [kg m^-2 s^-1] that removes ``layers`` particle layers of a flat surface in
+    ``period`` [s] (the paper's drying-rate scaling); ``density`` kg m^-3, ``spacing`` m."""
+    return layers * spacing * density / period
+
+
+@dataclass
+class ScaledEvaporation:
+    """Constant flux ``m''`` [kg m^-2 s^-1] on every liquid surface (isothermal, scaled drying)."""
+
+    flux: float
+    cutoff_spacings: float = 3.1
+    evaporated: float = 0.0  # kg (per unit depth in 2-D)
+
+    initial_mass: np.ndarray | None = None
+
+    def areas(self, particles, pairs: PairList) -> np.ndarray:
+        """Surface area of each liquid particle [m^(dim-1)] from the condensed colour.
+
+        As for fixed particles (:meth:`dropsph.simulation.Simulation.surface`), a particle counts
+        with its initial volume until it is empty, and the surface moves in by the missing depth
+        of partly evaporated particles."""
+        p = particles
+        if self.initial_mass is None:
+            self.initial_mass = p.m.copy()
+        vol0 = self.initial_mass / p.rho
+        cond = p.condensed & (p.m > 0)
+        s, _, kappa = surface_weight(p.x, vol0, cond, pairs, p.spacing, self.cutoff_spacings)
+        area = np.where(cond, s * vol0, 0.0)
+        fill = np.where(p.liquid, p.m / self.initial_mass, 1.0)
+        area = moved_surface_area(area, kappa, np.where(cond, vol0, 0.0), fill, pairs, p.spacing, self.cutoff_spacings)
+        return np.where(p.liquid & cond, area, 0.0)
+
+    def apply(self, particles, pairs: PairList, dt: float) -> np.ndarray:
+        """Remove ``dt A_i m''`` of mass from the liquid particles; returns the areas used."""
+        p = particles
+        area = self.areas(p, pairs)
+        m_new = p.m - dt * area * self.flux
+        gone = p.liquid & (m_new <= 0.0)
+        m_new = np.where(gone, 0.0, m_new)
+        self.evaporated += float(np.sum(p.m - m_new))
+        p.m = m_new
+        p.phase = np.where(gone, np.int8(Phase.REMOVED), p.phase).astype(np.int8)
+        return area
