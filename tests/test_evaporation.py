@@ -44,3 +44,22 @@ def test_liquid_under_a_solid_crust_does_not_evaporate():
     evap = ScaledEvaporation(flux=scaled_flux(L0, RHO))
     area = evap.areas(p, build_pairs(p.x, smoothing_length(L0), bnd))
     assert np.all(area[p.phase == Phase.LIQUID] < 1e-9 * 8 * L0)
+
+
+def test_suspension_droplet_dries_with_rigid_solids():
+    from dropsph.suspension import suspension_droplet
+
+    solver = suspension_droplet(radius_spacings=10.0, solid_pitch_spacings=6.0)
+    p = solver.p
+    solid = p.phase == Phase.SOLID
+    assert solid.any() and p.body.max() >= 1
+    m_liquid0 = p.m[p.phase == Phase.LIQUID].sum()
+    b0 = p.body == 0
+    d0 = np.linalg.norm(p.x[b0][:, None] - p.x[b0][None], axis=-1)
+    for _ in range(40):
+        solver.step(5e-3)
+    evap = solver.models.evaporation
+    assert m_liquid0 - p.m[p.phase == Phase.LIQUID].sum() == pytest.approx(evap.evaporated, rel=1e-12)
+    assert evap.evaporated > 0 and np.count_nonzero(p.phase == Phase.SOLID) == np.count_nonzero(solid)
+    d1 = np.linalg.norm(p.x[b0][:, None] - p.x[b0][None], axis=-1)
+    assert np.max(np.abs(d1 - d0)) < 1e-10 * d0.max()

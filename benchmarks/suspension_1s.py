@@ -1,0 +1,48 @@
+"""Benchmark: 1 s of drying of the 2-D suspension droplet (about 1257 particles, 20 spacings
+radius at l0 = 0.25 mm), the case the paper reports at 16 hours on one core.  Prints one JSON
+line with ``wall_s``, ``steps``, ``particles`` and ``poisson_share`` (share of the time in the
+pressure solve).  Target: under 60 s on 2 cores.
+
+    python benchmarks/suspension_1s.py [--t-end 1.0] [--dt 2e-3]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+from dropsph.physics import projection
+from dropsph.suspension import suspension_droplet
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--t-end", type=float, default=1.0)
+    ap.add_argument("--dt", type=float, default=2e-3)
+    args = ap.parse_args()
+    solver = suspension_droplet()
+    n = solver.p.n
+    solve_time = [0.0]
+    original = projection.PressureSolver.solve
+
+    def timed(self, *a, **k):
+        t0 = time.perf_counter()
+        try:
+            return original(self, *a, **k)
+        finally:
+            solve_time[0] += time.perf_counter() - t0
+
+    projection.PressureSolver.solve = timed
+    t0 = time.perf_counter()
+    while solver.t < args.t_end - 1e-12:
+        solver.step(min(args.dt, solver.stable_dt(), args.t_end - solver.t))
+    wall = time.perf_counter() - t0
+    liquid = int((solver.p.phase == 0).sum())
+    print(json.dumps({"benchmark": "suspension_1s", "t_end_s": solver.t, "wall_s": wall, "steps": solver.steps,
+                      "particles": n, "liquid_particles_left": liquid, "poisson_share": solve_time[0] / wall,
+                      "target_wall_s": 60}))
+
+
+if __name__ == "__main__":
+    main()
