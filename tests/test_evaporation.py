@@ -49,7 +49,7 @@ def test_liquid_under_a_solid_crust_does_not_evaporate():
 def test_suspension_droplet_dries_with_rigid_solids():
     from dropsph.suspension import suspension_droplet
 
-    solver = suspension_droplet(radius_spacings=10.0, solid_pitch_spacings=6.0)
+    solver = suspension_droplet(radius_spacings=10.0, solid_diameter_spacings=3.0, solid_pitch_spacings=5.0)
     p = solver.p
     solid = p.phase == Phase.SOLID
     assert solid.any() and p.body.max() >= 1
