@@ -3,7 +3,7 @@ radius at l0 = 0.25 mm), the case the paper reports at 16 hours on one core.  Pr
 line with ``wall_s``, ``steps``, ``particles`` and ``poisson_share`` (share of the time in the
 pressure solve).  Target: under 60 s on 2 cores.
 
-    python benchmarks/suspension_1s.py [--t-end 1.0] [--dt 2e-3]
+    python benchmarks/suspension_1s.py [--t-end 1.0] [--dt 5e-3]
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ from dropsph.suspension import suspension_droplet
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--t-end", type=float, default=1.0)
-    ap.add_argument("--dt", type=float, default=2e-3)
+    ap.add_argument("--dt", type=float, default=5e-3, help="largest step, s (the stability limits are about 18 ms)")
     args = ap.parse_args()
     solver = suspension_droplet()
     n = solver.p.n

@@ -127,14 +127,21 @@ class FlowSolver:
         self.t += dt
         self.steps += 1
 
-    def stable_dt(self, cfl: float = 0.25, visc: float = 0.125) -> float:
-        """Time-step limits [s]: CFL on the largest speed and force, and the viscous limit."""
+    def stable_dt(self, cfl: float = 0.25, visc: float = 0.125, force: float = 0.25) -> float:
+        """Time-step limits [s]: CFL ``cfl h / |v|max``, viscous ``visc h^2 / nu`` and force
+        ``force sqrt(h / |a|max)`` (Monaghan 1992), with the accelerations of the current state."""
         p, m = self.p, self.models
-        vmax = float(np.max(np.linalg.norm(p.v, axis=1))) if p.n else 0.0
         dt = np.inf
+        vmax = float(np.max(np.linalg.norm(p.v, axis=1))) if p.n else 0.0
         if vmax > 0:
             dt = cfl * self.h / vmax
         nu = m.viscosity / m.density
         if nu > 0:
             dt = min(dt, visc * self.h * self.h / nu)
+        active = self._active()
+        if np.any(active):
+            a = self.accelerations(build_pairs(p.x, self.h, self.boundaries, active=active))
+            amax = float(np.max(np.linalg.norm(a[active], axis=1)))
+            if amax > 0:
+                dt = min(dt, force * np.sqrt(self.h / amax))
         return dt
