@@ -12,3 +12,4 @@ def test_readme_python_example_runs():
     assert rows[-1]["T_mean_K"] > 293.15          # warmed by the 70 °C gas
     assert rows[-1]["evaporation_rate_kg_s"] > 0
     assert env["area"].sum() * 8 > 0
+    assert env["T"] is sim.p.T and sim.p.n == len(env["x"])
