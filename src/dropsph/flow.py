@@ -72,6 +72,17 @@ class FlowSolver:
         in_body = particles.body >= 0
         self.bodies = RigidBodies.from_particles(particles.x, particles.m, particles.body) if np.any(in_body) else None
         self.last = {}
+        self._pairs_cache = None
+
+    def _pairs_at(self, x, active):
+        """Neighbour pairs at positions ``x`` among ``active`` particles; the last list is kept, so
+        the time-step limit, the predictor and the evaporation of the previous step share it."""
+        c = self._pairs_cache
+        if c is not None and np.array_equal(c[0], x) and np.array_equal(c[1], active):
+            return c[2]
+        pairs = build_pairs(x, self.h, self.boundaries, active=active)
+        self._pairs_cache = (x.copy(), active.copy(), pairs)
+        return pairs
 
     def _active(self):
         ph = self.p.phase
@@ -89,7 +100,7 @@ class FlowSolver:
     def step(self, dt: float) -> None:
         p, m = self.p, self.models
         active = self._active()
-        pairs = build_pairs(p.x, self.h, self.boundaries, active=active)
+        pairs = self._pairs_at(p.x, active)
         v_star = p.v + dt * np.where(active[:, None], self.accelerations(pairs), 0.0)
         x_star = p.x + dt * v_star
         pairs_s = build_pairs(x_star, self.h, self.boundaries, active=active)
@@ -121,7 +132,7 @@ class FlowSolver:
             x_new, v_new = self.bodies.advance(V, omega, dt, x_new, v_new)
         if m.evaporation is not None:
             p.x = x_new
-            m.evaporation.apply(p, build_pairs(x_new, self.h, self.boundaries, active=active), dt)
+            m.evaporation.apply(p, self._pairs_at(x_new, active), dt)
         self.last = {"div_predictor": div_star, "free": free, "pairs": pairs_s, "v_star": v_star, "x_star": x_star}
         p.x, p.v, self.pressure = x_new, v_new, pres
         self.t += dt
@@ -140,7 +151,7 @@ class FlowSolver:
             dt = min(dt, visc * self.h * self.h / nu)
         active = self._active()
         if np.any(active):
-            a = self.accelerations(build_pairs(p.x, self.h, self.boundaries, active=active))
+            a = self.accelerations(self._pairs_at(p.x, active))
             amax = float(np.max(np.linalg.norm(a[active], axis=1)))
             if amax > 0:
                 dt = min(dt, force * np.sqrt(self.h / amax))
