@@ -13,7 +13,7 @@ $(STAMP): pyproject.toml
 install: $(STAMP)
 
 run: $(STAMP)
-	$(VENV)/bin/dropsph run fig1-heatup --out runs/fig1-heatup
+	$(VENV)/bin/dropsph run suspension-large-strong --out runs/suspension-large-strong
 
 test: $(STAMP)
 	$(PY) -m pytest -q

@@ -3,7 +3,10 @@ radius at l0 = 0.25 mm), the case the paper reports at 16 hours on one core.  Pr
 line with ``wall_s``, ``steps``, ``particles`` and ``poisson_share`` (share of the time in the
 pressure solve).  Target: under 60 s on 2 cores.
 
-    python benchmarks/suspension_1s.py [--t-end 1.0] [--dt 5e-3]
+    python benchmarks/suspension_1s.py [--case suspension-large-strong] [--t-end 1.0] [--set KEY=VALUE]
+
+The droplet is the built-in case's (its time-step cap ``numerics.dt_max_s``; the stability
+limits of ``FlowSolver.stable_dt`` decide below it).
 """
 
 from __future__ import annotations
@@ -12,16 +15,26 @@ import argparse
 import json
 import time
 
+import tomllib
+
+from dropsph import cases
+from dropsph.config import apply_override, validate
 from dropsph.physics import projection
-from dropsph.suspension import suspension_droplet
+from dropsph.suspension_run import build_suspension
 
 
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--t-end", type=float, default=1.0)
-    ap.add_argument("--dt", type=float, default=5e-3, help="largest step, s (the stability limits are about 18 ms)")
+    ap.add_argument("--case", default="suspension-large-strong")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a case key")
     args = ap.parse_args()
-    solver = suspension_droplet()
+    data = tomllib.loads(cases.text(args.case))
+    for o in args.set:
+        apply_override(data, o)
+    case = validate(data)
+    solver = build_suspension(case)
+    dt_max = case.numerics.dt_max_s
     n = solver.p.n
     solve_time = [0.0]
     original = projection.PressureSolver.solve
@@ -36,11 +49,12 @@ def main() -> None:
     projection.PressureSolver.solve = timed
     t0 = time.perf_counter()
     while solver.t < args.t_end - 1e-12:
-        solver.step(min(args.dt, solver.stable_dt(), args.t_end - solver.t))
+        solver.step(min(dt_max, solver.stable_dt(), args.t_end - solver.t))
     wall = time.perf_counter() - t0
     liquid = int((solver.p.phase == 0).sum())
-    print(json.dumps({"benchmark": "suspension_1s", "t_end_s": solver.t, "wall_s": wall, "steps": solver.steps,
+    print(json.dumps({"benchmark": "suspension_1s", "case": args.case, "t_end_s": solver.t, "wall_s": wall, "steps": solver.steps,
                       "particles": n, "liquid_particles_left": liquid, "poisson_share": solve_time[0] / wall,
+                      "particle_steps_per_s": n * solver.steps / wall,
                       "target_wall_s": 60}))
 
 

@@ -1,4 +1,5 @@
-"""Command-line interface: ``dropsph cases | run | validate``; a thin layer on the Python API."""
+"""Command-line interface: ``dropsph cases | run | validate | figure | compare | calibrate``; a thin
+layer on the Python API."""
 
 from __future__ import annotations
 
@@ -39,10 +40,100 @@ def _cmd_run(args) -> int:
     s = res.summary
     print(f"run folder: {res.folder}")
     print(f"figure:     {res.folder / 'history.png'}")
-    for key in ("heatup_time_s", "evaporation_constant_m2_s", "evaporated_mass_kg_m2", "final_T_surface_K", "wall_s"):
+    keys = ("heatup_time_s", "evaporation_constant_m2_s", "evaporated_mass_kg_m2", "final_T_surface_K", "wall_s")
+    if case.geometry.kind == "suspension":
+        print(f"snapshots:  {res.folder / 'snapshots.png'}")
+        keys = MORPHOLOGY_KEYS + ("wall_s",)
+    for key in keys:
         if key in s and s[key] == s[key]:  # skip NaN (not defined for this case)
             print(f"{key:26s} {s[key]:.6g}")
     return 0
+
+
+MORPHOLOGY_KEYS = ("liquid_mass_fraction", "porosity", "mean_pore_size_m", "solid_cluster_count", "mean_cluster_size",
+                   "largest_cluster", "surface_solid_fraction", "first_period_end_s")
+
+
+def _summary(folder: str) -> dict:
+    import json
+
+    path = Path(folder) / "summary.json"
+    try:
+        return json.loads(path.read_text())
+    except FileNotFoundError:
+        raise CaseError(f"not a run folder (no summary.json): {folder}") from None
+    except json.JSONDecodeError:
+        raise CaseError(f"{path}: not valid JSON") from None
+
+
+def _cmd_compare(args) -> int:
+    sums = [_summary(f) for f in args.runs]
+    names = [s.get("case", Path(f).name) for s, f in zip(sums, args.runs)]
+    keys = [k for k in MORPHOLOGY_KEYS if any(k in s for s in sums)] or sorted({k for s in sums for k in s
+                                                                               if isinstance(s[k], (int, float))})
+    width = max(14, *(len(n) for n in names))
+    print(f"{'':26s}" + "".join(f"{n:>{width + 2}s}" for n in names))
+    for k in keys:
+        vals = []
+        for s in sums:
+            v = s.get(k)
+            vals.append("n/a" if v is None else (f"{v:.4g}" if isinstance(v, float) else str(v)))
+        print(f"{k:26s}" + "".join(f"{v:>{width + 2}s}" for v in vals))
+    return 0
+
+
+def _cmd_figure(args) -> int:
+    from .io import read_history
+    from .plotting import suspension_history_figure, suspension_snapshots_figure
+
+    runs, hist = {}, {}
+    for folder in args.runs:
+        s = _summary(folder)
+        label = s.get("case", Path(folder).name)
+        snap = Path(folder) / "snapshots.h5"
+        if not snap.exists():
+            raise CaseError(f"not a run folder (no snapshots.h5): {folder}")
+        runs[label] = snap
+        h = read_history(Path(folder) / "history.csv")
+        if "normalised_drying_rate" not in h:
+            raise CaseError(f"{folder}: not a suspension run (no morphology history)")
+        n = len(h["t_s"])
+        hist[label] = [{k: h[k][i] for k in h} for i in range(n)]
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    suspension_snapshots_figure(runs, out)
+    rates = out.with_name(out.stem + "-drying" + out.suffix)
+    suspension_history_figure(hist, rates)
+    print(f"snapshots: {out}")
+    print(f"drying:    {rates}")
+    return 0
+
+
+def _cmd_calibrate(args) -> int:
+    from .calibrate import contact_angle, flat_surface_tension, laplace_surface_tension
+
+    if args.s <= 0:
+        raise CaseError(f"--s: must be > 0 m/s^2, got {args.s}")
+    sigma = flat_surface_tension(args.s, args.spacing)
+    print(f"pair strength s = {args.s:g} m/s^2, spacing {args.spacing:g} m, cut-off 3.1 spacings")
+    print(f"flat-surface tension (Kirkwood-Buff, lattice)   {sigma:.6g} N/m")
+    for r in _floats(args.laplace, "--laplace"):
+        res = laplace_surface_tension(args.s, r, args.spacing)
+        print(f"Laplace disc R = {r:g} spacings ({res.particles} particles): p_in = {res.pressure_Pa:.4g} Pa "
+              f"(spread {res.pressure_spread_Pa:.3g} Pa), sigma = p R = {res.sigma_N_m:.4g} N/m")
+    for f in _floats(args.contact_angle, "--contact-angle"):
+        res = contact_angle(f, args.s, spacing=args.spacing)
+        print(f"contact angle, liquid-solid factor {f:g}: {res.angle_deg:.1f} deg (Young estimate 2f-1: {res.young_deg:.1f} deg)")
+    return 0
+
+
+def _floats(text, name):
+    if not text:
+        return []
+    try:
+        return [float(v) for v in text.split(",")]
+    except ValueError:
+        raise CaseError(f"{name}: expected comma-separated numbers, got '{text}'") from None
 
 
 def _cmd_validate(args) -> int:
@@ -81,6 +172,19 @@ def main(argv=None) -> int:
     p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a key in all three cases")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_validate)
+    p = sub.add_parser("figure", help="snapshot rows (0, 75, 500, 1000, 2000 ms) and drying curves of suspension runs")
+    p.add_argument("runs", nargs="+", help="run folders, one row each")
+    p.add_argument("--out", default="results/suspension.png", help="figure file (the drying curves go beside it)")
+    p.set_defaults(func=_cmd_figure)
+    p = sub.add_parser("compare", help="morphology numbers of runs side by side")
+    p.add_argument("runs", nargs="+", help="run folders")
+    p.set_defaults(func=_cmd_compare)
+    p = sub.add_parser("calibrate", help="surface tension and contact angle of the pair force (eq 22)")
+    p.add_argument("--s", type=float, default=1.0, help="pair strength s, m/s^2 (default 1)")
+    p.add_argument("--spacing", type=float, default=0.25e-3, help="particle spacing, m")
+    p.add_argument("--laplace", help="disc radii in spacings for the Laplace-pressure measurement, e.g. 6,9,12")
+    p.add_argument("--contact-angle", help="liquid-solid factors for sessile-drop contact angles, e.g. 0.5,0.9")
+    p.set_defaults(func=_cmd_calibrate)
     args = parser.parse_args(argv)
     try:
         return args.func(args)

@@ -18,15 +18,45 @@ class _Section(BaseModel):
 
 
 class Geometry(_Section):
-    """What is simulated: a droplet (sphere) or a flat basin (semi-infinite slab)."""
+    """What is simulated: a droplet (sphere), a flat basin (semi-infinite slab) or a 2-D suspension droplet."""
 
-    kind: Literal["droplet", "basin"] = Field("droplet", description="droplet (sphere) or basin (flat slab)")
+    kind: Literal["droplet", "basin", "suspension"] = Field("droplet", description="droplet (sphere), basin (flat slab) or suspension (2-D droplet of liquid and rigid solids, moving particles)")
     radius_m: float = Field(0.7e-3, gt=0, lt=0.1, description="initial droplet radius, m")
     particles_per_radius: float = Field(10.0, ge=3, le=80, description="droplet resolution, spacings per radius")
     symmetry: Literal["octant", "full"] = Field("octant", description="octant with three mirror planes, or the full sphere")
     depth_m: float = Field(10e-3, gt=0, lt=1.0, description="basin depth (adiabatic bottom), m")
-    spacing_m: float = Field(0.25e-3, gt=0, lt=0.01, description="basin particle spacing, m")
+    spacing_m: float = Field(0.25e-3, gt=0, lt=0.01, description="particle spacing of a basin or a suspension, m")
     width_spacings: int = Field(4, ge=4, le=64, description="basin column width in spacings (periodic sideways)")
+    solid_diameter_spacings: float = Field(4.0, ge=1, le=20, description="suspension: diameter of each solid disc, spacings")
+    solid_pitch_spacings: float = Field(7.0, ge=1, le=40, description="suspension: distance between solid centres on their square lattice, spacings (sets the solid fraction)")
+
+
+class Flow(_Section):
+    """Moving particles of a suspension: incompressible SPH, rigid solids, cohesion (eq 19-22)."""
+
+    density_kg_m3: float = Field(998.0, gt=0, description="liquid (and solid) density, kg/m^3")
+    viscosity_Pa_s: float = Field(1e-3, gt=0, le=10, description="liquid dynamic viscosity, Pa s")
+    cohesion_m_s2: float = Field(1.0, ge=0, description="strength s of the pair force (eq 22) as an acceleration, m/s^2; `dropsph calibrate` gives its surface tension")
+    liquid_solid: float = Field(1.2, ge=0, le=10, description="liquid-solid factor of s (wetting)")
+    solid_solid: float = Field(1.0, ge=0, le=10, description="solid-solid factor of s")
+    liquid_liquid: float = Field(1.0, ge=0, le=10, description="liquid-liquid factor of s")
+    shifting: float = Field(0.0, ge=0, le=10, description="particle shifting coefficient (Lind et al. 2012), 0 = off")
+    relax: float = Field(0.0, ge=0, le=1, description="weight of the density-invariant PPE source (0: divergence-free projection only)")
+
+
+class Drying(_Section):
+    """Drying of a suspension: the paper's scaled constant flux on every liquid surface."""
+
+    layers_per_s: float = Field(5.0, ge=0, le=1000, description="particle layers a flat liquid surface loses per second (paper: 5)")
+
+
+class Morphology(_Section):
+    """Structure analysis of a suspension run (dropsph.morphology)."""
+
+    contact_spacings: float = Field(1.5, gt=0, le=5, description="solids closer than this (spacings) touch and form a cluster")
+    closing_spacings: float = Field(2.0, ge=0, le=10, description="closing radius of the droplet envelope for the porosity, spacings")
+    voxels_per_spacing: int = Field(4, ge=1, le=16, description="voxels per spacing of the porosity image")
+    first_period_threshold: float = Field(0.5, gt=0, lt=1, description="the first drying period ends when the drying rate falls below this share of a liquid droplet's")
 
 
 class Initial(_Section):
@@ -96,6 +126,9 @@ class Case(_Section):
     description: str = Field("", description="one line shown by `dropsph cases`")
     model: Literal["sph", "reference1d"] = Field("sph", description="SPH, or the 1-D reference model")
     geometry: Geometry = Geometry()
+    flow: Flow = Flow()
+    drying: Drying = Drying()
+    morphology: Morphology = Morphology()
     initial: Initial = Initial()
     gas: Gas = Gas()
     transfer: Transfer = Transfer()
@@ -116,6 +149,14 @@ class Case(_Section):
             raise ValueError("transfer.mode: a basin needs 'given' coefficients (the correlations are for spheres)")
         if self.geometry.kind == "basin" and self.geometry.width_spacings < self.numerics.cutoff_spacings:
             raise ValueError("geometry.width_spacings: must be at least numerics.cutoff_spacings (periodic images)")
+        if self.geometry.kind == "suspension":
+            n = self.geometry.radius_m / self.geometry.spacing_m
+            if not 4 <= n <= 100:
+                raise ValueError(f"geometry.radius_m: a suspension needs 4-100 spacings per radius (got {n:.3g})")
+            if self.model != "sph":
+                raise ValueError("model: a suspension runs with 'sph' only")
+            if self.geometry.solid_pitch_spacings < self.geometry.solid_diameter_spacings:
+                raise ValueError("geometry.solid_pitch_spacings: must be at least geometry.solid_diameter_spacings")
         if self.run.output_interval_s > self.run.t_end_s:
             raise ValueError("run.output_interval_s: must not exceed run.t_end_s")
         return self

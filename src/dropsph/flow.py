@@ -13,7 +13,11 @@ One step of :meth:`FlowSolver.step`, in this fixed order (Shao & Lo 2003; Koshiz
    move rigidly from ``x^n`` (:mod:`dropsph.physics.rigid`);
 6. evaporation of liquid surface particles (:mod:`dropsph.physics.evaporation`), if set.
 
-Solid particles take part in steps 1-4 as liquid.  SI units.
+Solid particles take part in steps 1-4 as liquid.  Drying liquid particles keep their initial
+mass and volume in the flow (steps 1-5) until they are empty and removed: a particle is a fixed
+parcel of the liquid's volume whose water content the surface flux drains, as in the colour of
+:mod:`dropsph.physics.evaporation`; a shrinking SPH volume would open artificial holes in the
+divergence, the free-surface test and the PPE.  SI units.
 """
 
 from __future__ import annotations
@@ -62,12 +66,17 @@ class FlowModels:
 class FlowSolver:
     """Incompressible SPH of liquid and rigid solids (2-D or 3-D), see the module docstring."""
 
-    def __init__(self, particles: Particles, models: FlowModels, boundaries: Boundaries = Boundaries()):
+    def __init__(self, particles: Particles, models: FlowModels, boundaries: Boundaries = Boundaries(),
+                 fixed: np.ndarray | None = None):
+        """``fixed`` (N,) bool: particles held in place (walls); they take part in the pair forces
+        and the projection like solids but keep their positions and zero velocity."""
         self.p, self.models, self.boundaries = particles, models, boundaries
+        self.fixed = np.zeros(particles.n, bool) if fixed is None else np.asarray(fixed, bool).copy()
         self.h = smoothing_length(particles.spacing, models.cutoff_spacings)
         self.eta = 0.1 * self.h
         self.t, self.steps = 0.0, 0
         self.pressure = np.zeros(particles.n)
+        self.flow_mass = particles.m.copy()  # kinematic mass (kg, per unit depth in 2-D)
         models.solver.tol = models.tol
         in_body = particles.body >= 0
         self.bodies = RigidBodies.from_particles(particles.x, particles.m, particles.body) if np.any(in_body) else None
@@ -90,7 +99,7 @@ class FlowSolver:
 
     def accelerations(self, pairs) -> np.ndarray:
         p, m = self.p, self.models
-        a = viscous_acceleration(p.v, p.m, p.rho, m.viscosity, pairs, self.eta)
+        a = viscous_acceleration(p.v, self.flow_mass, p.rho, m.viscosity, pairs, self.eta)
         if len(m.body_force):
             a += np.asarray(m.body_force, float)
         if m.cohesion is not None:
@@ -101,18 +110,19 @@ class FlowSolver:
         p, m = self.p, self.models
         active = self._active()
         pairs = self._pairs_at(p.x, active)
-        v_star = p.v + dt * np.where(active[:, None], self.accelerations(pairs), 0.0)
+        moving = active & ~self.fixed
+        v_star = p.v + dt * np.where(moving[:, None], self.accelerations(pairs), 0.0)
         x_star = p.x + dt * v_star
         pairs_s = build_pairs(x_star, self.h, self.boundaries, active=active)
-        vol = p.m / p.rho
+        vol = self.flow_mass / p.rho
         free = free_surface(vol, pairs_s, m.free_surface_threshold) | ~active
         div_star = divergence(v_star, vol, pairs_s)
         rhs = div_star / dt
         if m.relax > 0:
-            rho_star = density_summation(p.m, pairs_s)
+            rho_star = density_summation(self.flow_mass, pairs_s)
             rhs = rhs + m.relax * (p.rho - rho_star) / (p.rho * dt * dt)
         if m.ppe == "exact":
-            A, _, G = exact_projection_matrix(vol, p.m, p.rho, pairs_s, free)
+            A, _, G = exact_projection_matrix(vol, self.flow_mass, p.rho, pairs_s, free)
         elif m.ppe == "shao-lo":
             A = ppe_matrix(vol, p.rho, pairs_s, self.eta, free)
         else:
@@ -120,16 +130,18 @@ class FlowSolver:
         b = np.where(free, 0.0, -vol * rhs)
         pres = m.solver.solve(A, b, x0=np.where(free, 0.0, self.pressure))
         pres = np.where(free, 0.0, pres)
-        v_new = v_star + dt * pressure_acceleration(pres, p.m, p.rho, pairs_s)
-        v_new = np.where(active[:, None], v_new, p.v)
+        v_new = v_star + dt * pressure_acceleration(pres, self.flow_mass, p.rho, pairs_s)
+        v_new = np.where(moving[:, None], v_new, np.where(self.fixed[:, None], 0.0, p.v))
         x_new = p.x + 0.5 * dt * (p.v + v_new)
         if m.shifting > 0:
             vmax = float(np.max(np.linalg.norm(v_new, axis=1))) if p.n else 0.0
             shift = shifting_displacement(vol, pairs_s, free & active, m.shifting * self.h * vmax * dt, p.spacing)
-            x_new = x_new + np.where((active & (p.body < 0))[:, None], shift, 0.0)
+            x_new = x_new + np.where((moving & (p.body < 0))[:, None], shift, 0.0)
         if self.bodies is not None:
-            V, omega, v_new = self.bodies.rigid_velocities(x_new, v_new, p.m)
+            V, omega, v_new = self.bodies.rigid_velocities(x_new, v_new, self.flow_mass)
             x_new, v_new = self.bodies.advance(V, omega, dt, x_new, v_new)
+        if np.any(self.fixed):
+            x_new = np.where(self.fixed[:, None], p.x, x_new)
         if m.evaporation is not None:
             p.x = x_new
             m.evaporation.apply(p, self._pairs_at(x_new, active), dt)
@@ -152,7 +164,8 @@ class FlowSolver:
         active = self._active()
         if np.any(active):
             a = self.accelerations(self._pairs_at(p.x, active))
-            amax = float(np.max(np.linalg.norm(a[active], axis=1)))
+            moving = active & ~self.fixed
+            amax = float(np.max(np.linalg.norm(a[moving], axis=1))) if np.any(moving) else 0.0
             if amax > 0:
                 dt = min(dt, force * np.sqrt(self.h / amax))
         return dt

@@ -66,3 +66,71 @@ def figure1(results: dict, path: Path) -> None:
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+PAPER_TIMES_S = (0.0, 0.075, 0.5, 1.0, 2.0)
+
+
+def read_snapshots(path: Path) -> list[tuple[float, dict]]:
+    """All snapshots of ``snapshots.h5`` as ``(t_s, {field: array})``, in time order."""
+    import h5py
+
+    out = []
+    with h5py.File(path, "r") as f:
+        for key in sorted(f["snapshots"]):
+            g = f["snapshots"][key]
+            out.append((float(g.attrs["t_s"]), {k: g[k][()] for k in g}))
+    return out
+
+
+def suspension_snapshots_figure(runs: dict, path: Path, times=PAPER_TIMES_S) -> None:
+    """Rows of snapshots like the paper's Figures 2 and 3: one row per run, columns at ``times`` [s]
+    (the nearest snapshot is drawn, its time in the title); solids red, liquid blue.
+
+    ``runs[label] = path of snapshots.h5``."""
+    fig, axes = plt.subplots(len(runs), len(times), figsize=(2.6 * len(times), 2.7 * len(runs)), squeeze=False)
+    for row, (label, snap_path) in enumerate(runs.items()):
+        snaps = read_snapshots(Path(snap_path))
+        ts = np.array([t for t, _ in snaps])
+        x0 = snaps[0][1]["x"]
+        lim = 1.1 * np.max(np.abs(x0)) * 1e3
+        for col, t in enumerate(times):
+            ax = axes[row, col]
+            k = int(np.argmin(np.abs(ts - t)))
+            f = snaps[k][1]
+            ph = f["phase"]
+            for phase, colour in ((0, "tab:blue"), (1, "tab:red")):
+                sel = ph == phase
+                ax.scatter(1e3 * f["x"][sel, 0], 1e3 * f["x"][sel, 1], s=3.0, c=colour, linewidths=0)
+            ax.set_xlim(-lim, lim)
+            ax.set_ylim(-lim, lim)
+            ax.set_aspect("equal")
+            ax.set_xticks([])
+            ax.set_yticks([])
+            ax.set_title(f"{1e3 * ts[k]:.0f} ms", fontsize=9)
+            if col == 0:
+                ax.set_ylabel(label, fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+
+
+def suspension_history_figure(runs: dict, path: Path) -> None:
+    """Drying curves of suspension runs: liquid mass fraction, normalised drying rate, surface
+    solid fraction and cluster count against time.  ``runs[label] = history rows``."""
+    fig, ax = plt.subplots(1, 4, figsize=(17, 3.8))
+    for label, rows in runs.items():
+        t = _col(rows, "t_s")
+        ax[0].plot(t, _col(rows, "liquid_mass_fraction"), label=label)
+        ax[1].plot(t[1:], _col(rows, "normalised_drying_rate")[1:], label=label)
+        ax[2].plot(t, _col(rows, "surface_solid_fraction"), label=label)
+        ax[3].plot(t, _col(rows, "solid_cluster_count"), label=label)
+    ax[0].set(xlabel="t / s", ylabel="liquid mass fraction")
+    ax[1].set(xlabel="t / s", ylabel="drying rate / liquid-disc rate")
+    ax[2].set(xlabel="t / s", ylabel="surface solid fraction")
+    ax[3].set(xlabel="t / s", ylabel="solid clusters")
+    for a in ax:
+        a.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

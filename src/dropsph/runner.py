@@ -44,6 +44,15 @@ def _progress(total: float, enabled: bool):
     return tqdm(total=total, unit="s", desc="simulated", bar_format="{l_bar}{bar}| {n:.3g}/{total:.3g} s [{elapsed}<{remaining}]")
 
 
+def _advance(model, t_out: float, dt_max: float, bar) -> None:
+    """Step ``model`` to ``t_out`` [s] with its stable step, at most ``dt_max`` [s]."""
+    while model.t < t_out - 1e-12 * max(1.0, t_out):
+        t0 = model.t
+        model.step(min(dt_max, model.stable_dt(), t_out - model.t))
+        if bar is not None:
+            bar.update(model.t - t0)
+
+
 def run_sph(case: Case, folder: Path, progress: bool = False) -> tuple[list[dict], dict]:
     sim = build_sph(case)
     times = output_times(case)
@@ -56,12 +65,7 @@ def run_sph(case: Case, folder: Path, progress: bool = False) -> tuple[list[dict
     r_stop = case.run.stop_radius_fraction * case.geometry.radius_m
     try:
         for k, t_out in enumerate(times[1:], start=1):
-            while sim.t < t_out - 1e-12 * max(1.0, t_out):
-                dt = min(sim.stable_dt(), t_out - sim.t)
-                t0 = sim.t
-                sim.step(dt)
-                if bar is not None:
-                    bar.update(sim.t - t0)
+            _advance(sim, t_out, np.inf, bar)
             rows.append(sim.observe())
             if k % case.run.snapshot_every == 0 or k == len(times) - 1:
                 snaps.write(sim.t, fields())
@@ -75,6 +79,33 @@ def run_sph(case: Case, folder: Path, progress: bool = False) -> tuple[list[dict
         if bar is not None:
             bar.close()
     return rows, {"steps": sim.steps, "particles": sim.p.n, "particles_represented": sim.p.n * sim.multiplicity}
+
+
+def run_suspension(case: Case, folder: Path, progress: bool = False) -> tuple[list[dict], dict]:
+    """A 2-D suspension droplet with moving particles (:mod:`dropsph.suspension_run`)."""
+    from .suspension_run import SuspensionObserver, build_suspension, summarise_suspension
+
+    solver = build_suspension(case)
+    obs = SuspensionObserver(case, solver)
+    times = output_times(case)
+    rows = [obs.observe()]
+    snaps = SnapshotWriter(folder / "snapshots.h5", to_toml(case), __version__)
+    snaps.write(0.0, obs.fields())
+    bar = _progress(case.run.t_end_s, progress)
+    dt_max = case.numerics.dt_max_s
+    try:
+        for k, t_out in enumerate(times[1:], start=1):
+            _advance(solver, t_out, dt_max, bar)
+            rows.append(obs.observe())
+            if k % case.run.snapshot_every == 0 or k == len(times) - 1:
+                snaps.write(solver.t, obs.fields())
+    finally:
+        snaps.close()
+        if bar is not None:
+            bar.close()
+    summary = summarise_suspension(case, rows, solver)
+    summary.update({"steps": solver.steps, "particles": solver.p.n})
+    return rows, summary
 
 
 def run_reference(case: Case, folder: Path) -> tuple[list[dict], dict]:
@@ -136,16 +167,25 @@ def run_case(case: Case, out: str | Path, progress: bool = False, figures: bool 
     start = time.perf_counter()
     with RunFolder(out) as tmp:
         (tmp / "config.toml").write_text(to_toml(case))
-        if case.model == "sph":
+        suspension = case.geometry.kind == "suspension"
+        if suspension:
+            rows, summary = run_suspension(case, tmp, progress)
+        elif case.model == "sph":
             rows, info = run_sph(case, tmp, progress)
         else:
             rows, info = run_reference(case, tmp)
         write_history(tmp / "history.csv", rows)
-        summary = summarise(case, rows)
-        summary.update(info)
+        if not suspension:
+            summary = summarise(case, rows)
+            summary.update(info)
         summary["wall_s"] = time.perf_counter() - start
         write_json(tmp / "summary.json", summary)
-        if figures:
+        if figures and suspension:
+            from .plotting import suspension_history_figure, suspension_snapshots_figure
+
+            suspension_history_figure({case.name: rows}, tmp / "history.png")
+            suspension_snapshots_figure({case.name: tmp / "snapshots.h5"}, tmp / "snapshots.png")
+        elif figures:
             from .plotting import history_figure
 
             history_figure(rows, tmp / "history.png", title=f"{case.name} ({case.model})", droplet=case.geometry.kind == "droplet")

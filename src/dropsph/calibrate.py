@@ -1,0 +1,147 @@
+"""Calibration of the pair force (eq 22): the surface tension and the contact angle it produces.
+
+The paper parameterises cohesion and wetting by the strength ``s`` of eq 22 and phase-pair
+factors, and asks that this parameterisation "be validated intensely".  Three measurements:
+
+* :func:`flat_surface_tension`: the mechanical (Kirkwood-Buff / Irving-Kirkwood) surface tension
+  of a flat liquid surface on the particle lattice, ``sigma = (1/2L) sum_{i<j} m f(r_ij)
+  (y_ij^2 - x_ij^2) / r_ij`` for a periodic slab with two surfaces (normal ``y``), ``f`` the pair
+  acceleration (positive repels).  Isotropic pressure does not contribute.  Exact for the lattice,
+  no dynamics; ``sigma`` is linear in ``s``.
+* :func:`laplace_surface_tension`: a disc of liquid at rest (cohesion only) is run until it has
+  settled; the mean mechanical pressure inside (the projection pressure plus the virial pressure
+  of the pair forces, ``p_vir,i = (rho_i / 2 dim) sum_j r_ij . f_ij``) gives
+  ``sigma = p_in R`` (2-D Laplace law), measured for growing discs so that its convergence shows.
+* :func:`contact_angle`: a sessile half-disc of liquid on a fixed solid wall (several particle
+  layers) settles; a circle fitted to its free surface above the wall meets the wall plane at the
+  contact angle, ``cos theta = (y_wall - y_centre) / R``.  For pair forces of one shape and equal
+  number densities, Young's law with ``sigma_SV ~ s_SS``, ``sigma_LV ~ s_LL`` and
+  ``sigma_SL ~ s_SS + s_LL - 2 s_LS`` predicts ``cos theta = 2 f_LS - 1`` (reported beside it).
+
+2-D, SI units: ``s`` [m s^-2], ``sigma`` [N m^-1] (force per unit depth per unit length).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .flow import FlowModels, FlowSolver
+from .kernels import smoothing_length
+from .lattice import ball, box
+from .neighbours import Boundaries, build_pairs
+from .particles import Particles, Phase
+from .physics.pairwise import pair_force, strength_table
+
+
+def flat_surface_tension(s: float, spacing: float = 0.25e-3, cutoff_spacings: float = 3.1, density: float = 998.0,
+                         width_spacings: int = 8, thickness_spacings: int = 20) -> float:
+    """Surface tension [N/m] of a flat lattice surface for the pair strength ``s`` [m s^-2] (2-D)."""
+    L = width_spacings * spacing
+    x = box((0.0, 0.0), (L, thickness_spacings * spacing), spacing)
+    cutoff = cutoff_spacings * spacing
+    pairs = build_pairs(x, smoothing_length(spacing, cutoff_spacings), Boundaries(periodic=((0, 0.0, L),)))
+    f = pair_force(pairs.r, spacing, cutoff, s)
+    w = f * (pairs.xij[:, 1] ** 2 - pairs.xij[:, 0] ** 2) / np.where(pairs.r > 0, pairs.r, np.inf)
+    m = density * spacing**2
+    return float(0.5 * m * w.sum() / (2.0 * L))  # 0.5: each pair is listed from both sides
+
+
+def virial_pressure(solver: FlowSolver) -> np.ndarray:
+    """Pressure [Pa] of the pair forces on each particle, ``(rho_i / 2 dim) sum_j r_ij . f_ij``."""
+    p, m = solver.p, solver.models
+    pairs = solver._pairs_at(p.x, solver._active())
+    cutoff = 2.0 * solver.h
+    table = m.cohesion
+    si = table[np.clip(p.phase[pairs.i], 0, table.shape[0] - 1), np.clip(p.phase[pairs.j], 0, table.shape[0] - 1)]
+    f = pair_force(pairs.r, p.spacing, cutoff, 1.0) * si  # along e_ij, positive repels
+    rf = pairs.r * f
+    out = np.zeros(p.n)
+    np.add.at(out, pairs.i, rf)
+    return p.rho * out / (2.0 * p.dim)
+
+
+@dataclass
+class LaplaceResult:
+    """``radius_m`` of the settled disc, ``pressure_Pa`` (mechanical, inside), ``sigma_N_m`` = p R,
+    ``pressure_spread_Pa`` (standard deviation of the time samples), ``particles``."""
+
+    radius_m: float
+    pressure_Pa: float
+    sigma_N_m: float
+    pressure_spread_Pa: float
+    particles: int
+
+
+def _liquid_disc(radius_spacings, spacing, s, density, viscosity):
+    x = ball(radius_spacings * spacing, spacing, 2)
+    p = Particles.from_arrays(x, Phase.LIQUID, spacing, 300.0, density)
+    return FlowSolver(p, FlowModels(density=density, viscosity=viscosity, cohesion=strength_table(s)))
+
+
+def laplace_surface_tension(s: float, radius_spacings: float = 10.0, spacing: float = 0.25e-3, density: float = 998.0,
+                            viscosity: float = 1e-3, settle_s: float = 0.15, average_s: float = 0.15,
+                            dt_max: float = 2e-3) -> LaplaceResult:
+    """Surface tension [N/m] from the Laplace pressure of a settled liquid disc (2-D)."""
+    solver = _liquid_disc(radius_spacings, spacing, s, density, viscosity)
+    samples = []
+    while solver.t < settle_s + average_s:
+        solver.step(min(dt_max, solver.stable_dt()))
+        if solver.t >= settle_s:
+            p = solver.p
+            centre = p.x.mean(axis=0)
+            r = np.linalg.norm(p.x - centre, axis=1)
+            area = p.n * spacing**2
+            R = np.sqrt(area / np.pi)
+            inside = r < 0.5 * R
+            total = solver.pressure + virial_pressure(solver)
+            samples.append((float(total[inside].mean()), R))
+    pres = np.array([a for a, _ in samples])
+    R = samples[-1][1]
+    return LaplaceResult(R, float(pres.mean()), float(pres.mean() * R), float(pres.std()), solver.p.n)
+
+
+@dataclass
+class ContactAngleResult:
+    """Measured ``angle_deg``, Young's estimate ``young_deg`` (``cos = 2 f - 1``, clipped), the
+    fitted circle (``centre_m``, ``radius_m``) and the wall plane ``wall_y_m``."""
+
+    angle_deg: float
+    young_deg: float
+    centre_m: tuple
+    radius_m: float
+    wall_y_m: float
+
+
+def contact_angle(liquid_solid: float, s: float = 1.0, radius_spacings: float = 10.0, spacing: float = 0.25e-3,
+                  density: float = 998.0, viscosity: float = 1e-3, settle_s: float = 0.4,
+                  dt_max: float = 2e-3) -> ContactAngleResult:
+    """Contact angle [deg] of a sessile liquid drop on a fixed solid wall for the liquid-solid factor."""
+    R0 = radius_spacings * spacing
+    half = 2.5 * R0
+    wall = box((-half, -4 * spacing), (half, 0.0), spacing)
+    drop = ball(R0, spacing, 2)
+    drop = drop[drop[:, 1] > 0]
+    x = np.vstack([wall, drop])
+    phase = np.concatenate([np.full(len(wall), Phase.SOLID), np.full(len(drop), Phase.LIQUID)]).astype(np.int8)
+    p = Particles.from_arrays(x, phase, spacing, 300.0, density)
+    models = FlowModels(density=density, viscosity=viscosity, cohesion=strength_table(s, liquid_solid=liquid_solid))
+    solver = FlowSolver(p, models, fixed=phase == Phase.SOLID)
+    while solver.t < settle_s:
+        solver.step(min(dt_max, solver.stable_dt()))
+    y_wall = float(wall[:, 1].max() + 0.5 * spacing)
+    liquid = solver.p.liquid
+    free = solver.last["free"] & liquid
+    pts = solver.p.x[free & (solver.p.x[:, 1] > y_wall + 2.0 * spacing)]
+    # algebraic circle fit x^2 + y^2 + D x + E y + F = 0
+    A = np.column_stack([pts[:, 0], pts[:, 1], np.ones(len(pts))])
+    rhs = -(pts[:, 0] ** 2 + pts[:, 1] ** 2)
+    D, E, F = np.linalg.lstsq(A, rhs, rcond=None)[0]
+    xc, yc = -0.5 * D, -0.5 * E
+    R = float(np.sqrt(xc * xc + yc * yc - F))
+    # the free-surface particles lie about half a spacing inside the surface
+    R_surface = R + 0.5 * spacing
+    cos_t = np.clip((y_wall - yc) / R_surface, -1.0, 1.0)
+    young = np.degrees(np.arccos(np.clip(2.0 * liquid_solid - 1.0, -1.0, 1.0)))
+    return ContactAngleResult(float(np.degrees(np.arccos(cos_t))), float(young), (float(xc), float(yc)), R_surface, y_wall)

@@ -1,0 +1,164 @@
+"""Morphology analysis of suspension structures, the calibration of eq 22 and the suspension run path."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from dropsph.calibrate import flat_surface_tension
+from dropsph.lattice import ball
+from dropsph.morphology import pore_structure, solid_clusters, surface_solid_fraction
+from dropsph.particles import Phase
+from dropsph.suspension_run import first_period_end
+
+L0 = 0.25e-3
+
+
+def _two_discs(gap_spacings):
+    a = ball(2.0 * L0, L0, 2)
+    b = a + np.array([4.0 * L0 + gap_spacings * L0, 0.0])
+    x = np.vstack([a, b])
+    body = np.concatenate([np.zeros(len(a), int), np.ones(len(b), int)])
+    return x, body, np.full(len(x), Phase.SOLID, np.int8)
+
+
+def test_clusters_join_touching_bodies_only():
+    x, body, phase = _two_discs(0.0)
+    assert list(solid_clusters(x, body, phase, L0)) == [2]
+    x, body, phase = _two_discs(2.0)  # room for a liquid particle between them
+    assert list(solid_clusters(x, body, phase, L0)) == [1, 1]
+    # liquid particles and removed solids do not count
+    phase[body == 1] = Phase.REMOVED
+    assert list(solid_clusters(x, body, phase, L0)) == [1]
+
+
+def test_surface_solid_fraction():
+    area = np.array([1.0, 1.0, 2.0, 0.0])
+    phase = np.array([Phase.LIQUID, Phase.LIQUID, Phase.SOLID, Phase.SOLID], np.int8)
+    assert surface_solid_fraction(area, phase) == pytest.approx(0.5)
+    assert np.isnan(surface_solid_fraction(np.zeros(4), phase))
+
+
+def test_porosity_of_known_structures():
+    x = ball(20 * L0, L0, 2)
+    r = np.linalg.norm(x, axis=1)
+    liquid = pore_structure(x, np.zeros(len(x), np.int8), L0)
+    assert liquid.porosity == pytest.approx(1.0)
+    assert liquid.envelope_volume == pytest.approx(np.pi * (20 * L0) ** 2, rel=0.03)
+    solid = pore_structure(x, np.ones(len(x), np.int8), L0)
+    assert solid.porosity < 0.03
+    # a solid ring around a round pore of radius 8 spacings: porosity (8/20)^2, filled or empty alike
+    ring = np.where(r < 8 * L0, Phase.LIQUID, Phase.SOLID).astype(np.int8)
+    filled = pore_structure(x, ring, L0)
+    assert filled.porosity == pytest.approx(0.16, abs=0.03)
+    assert 8 * L0 < filled.mean_pore_size_m < 16 * L0
+    empty = pore_structure(x, np.where(r < 8 * L0, Phase.REMOVED, Phase.SOLID).astype(np.int8), L0)
+    assert empty.porosity == pytest.approx(filled.porosity)
+    # a smaller pore has a smaller mean pore size
+    small = pore_structure(x, np.where(r < 4 * L0, Phase.LIQUID, Phase.SOLID).astype(np.int8), L0)
+    assert small.mean_pore_size_m < 0.6 * filled.mean_pore_size_m
+    assert np.sum(filled.pore_volume_fraction) == pytest.approx(1.0)
+
+
+def test_first_period_end():
+    t = np.array([0.0, 0.1, 0.2, 0.3])
+    assert first_period_end(t, [1.0, 0.9, 0.4, 0.1], 0.5) == pytest.approx(0.2)
+    assert np.isnan(first_period_end(t, [1.0, 0.9, 0.8, 0.7], 0.5))
+
+
+def test_flat_surface_tension_is_linear_in_s_and_independent_of_the_slab():
+    a = flat_surface_tension(1.0)
+    assert a > 0
+    assert flat_surface_tension(3.0) == pytest.approx(3.0 * a, rel=1e-12)
+    assert flat_surface_tension(1.0, thickness_spacings=12) == pytest.approx(a, rel=1e-10)
+    assert flat_surface_tension(1.0, width_spacings=12) == pytest.approx(a, rel=1e-10)
+
+
+def test_fixed_particles_stay_in_place():
+    from dropsph.flow import FlowModels, FlowSolver
+    from dropsph.lattice import box
+    from dropsph.particles import Particles
+    from dropsph.physics.pairwise import strength_table
+
+    wall = box((-10 * L0, -3 * L0), (10 * L0, 0.0), L0)
+    drop = ball(5 * L0, L0, 2)
+    drop = drop[drop[:, 1] > 0]
+    x = np.vstack([wall, drop])
+    phase = np.concatenate([np.full(len(wall), Phase.SOLID), np.zeros(len(drop))]).astype(np.int8)
+    p = Particles.from_arrays(x, phase, L0, 300.0, 998.0)
+    solver = FlowSolver(p, FlowModels(cohesion=strength_table(1.0, liquid_solid=0.9)), fixed=phase == Phase.SOLID)
+    for _ in range(20):
+        solver.step(min(2e-3, solver.stable_dt()))
+    assert np.array_equal(solver.p.x[: len(wall)], wall)
+    assert np.all(solver.p.v[: len(wall)] == 0.0)
+    assert np.max(np.abs(solver.p.x[len(wall):] - drop)) > 0  # the liquid moves
+
+
+def run_cli(*args):
+    return subprocess.run([sys.executable, "-m", "dropsph.cli", *args], capture_output=True, text=True)
+
+
+@pytest.fixture(scope="module")
+def short_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("susp") / "run"
+    r = run_cli("run", "suspension-small-weak", "--out", str(out), "--quiet", "--set", "run.t_end_s=0.05",
+                "--set", "geometry.radius_m=2.5e-3")
+    assert r.returncode == 0, r.stderr
+    return out
+
+
+def test_suspension_run_writes_morphology(short_run):
+    from dropsph.io import read_history
+
+    s = json.loads((short_run / "summary.json").read_text())
+    for key in ("porosity", "mean_pore_size_m", "solid_cluster_count", "mean_cluster_size", "surface_solid_fraction",
+                "first_period_end_s", "liquid_mass_fraction"):
+        assert key in s
+    assert 0 < s["liquid_mass_fraction"] < 1
+    assert s["solid_cluster_count"] >= 1
+    h = read_history(short_run / "history.csv")
+    for key in ("liquid_mass_fraction", "normalised_drying_rate", "surface_solid_fraction", "solid_cluster_count",
+                "porosity", "mean_pore_size_m"):
+        assert key in h and np.all(np.isfinite(h[key]))
+    # liquid lost equals mass evaporated, to round-off
+    lost = h["liquid_mass_kg"][0] - h["liquid_mass_kg"]
+    assert np.max(np.abs(lost - h["evaporated_mass_kg"])) < 1e-12 * h["liquid_mass_kg"][0]
+    assert np.all(np.diff(h["liquid_mass_kg"]) < 0)
+    assert (short_run / "snapshots.png").exists() and (short_run / "history.png").exists()
+
+
+def test_figure_and_compare(short_run, tmp_path):
+    fig = tmp_path / "fig.png"
+    r = run_cli("figure", str(short_run), str(short_run), "--out", str(fig))
+    assert r.returncode == 0, r.stderr
+    assert fig.exists() and (tmp_path / "fig-drying.png").exists()
+    r = run_cli("compare", str(short_run), str(short_run))
+    assert r.returncode == 0, r.stderr
+    rows = {line.split()[0]: line.split()[1:] for line in r.stdout.splitlines()[1:]}
+    assert rows["porosity"][0] == rows["porosity"][1]
+    r = run_cli("compare", str(tmp_path / "missing"))
+    assert r.returncode == 2 and "no summary.json" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize("override, key", [
+    ("geometry.radius_m=0.5e-3", "geometry.radius_m"),
+    ("model='reference1d'", "model"),
+    ("geometry.solid_pitch_spacings=2", "geometry.solid_pitch_spacings"),
+    ("flow.cohesion_m_s2=-1", "flow.cohesion_m_s2"),
+    ("drying.layers=5", "drying.layers"),
+])
+def test_bad_suspension_input(tmp_path, override, key):
+    out = tmp_path / "o"
+    r = run_cli("run", "suspension-large-strong", "--out", str(out), "--set", override)
+    assert r.returncode == 2 and key in r.stderr and len(r.stderr.strip().splitlines()) == 1
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_calibrate_cli():
+    r = run_cli("calibrate", "--s", "2")
+    assert r.returncode == 0, r.stderr
+    sigma = float(r.stdout.split("Kirkwood-Buff, lattice)")[1].split()[0])
+    assert sigma == pytest.approx(2 * flat_surface_tension(1.0), rel=1e-5)
+    assert run_cli("calibrate", "--s", "-1").returncode == 2
