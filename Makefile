@@ -20,7 +20,9 @@ test: $(STAMP)
 
 validate: $(STAMP)
 	$(VENV)/bin/dropsph validate fig1 --out results/validate-fig1 --resolutions 7,10,14
-	DROPSPH_VALIDATION_RECORD=results/validate-fig1/validation.json $(PY) -m pytest -q -m validation
+	-$(VENV)/bin/dropsph validate suspension --out results/validate-suspension
+	DROPSPH_VALIDATION_RECORD=results/validate-fig1/validation.json \
+	DROPSPH_SUSPENSION_RECORD=results/validate-suspension/validation.json $(PY) -m pytest -q -m validation
 
 bench: $(STAMP)
 	$(PY) benchmarks/fig1.py

@@ -137,11 +137,20 @@ def _floats(text, name):
 
 
 def _cmd_validate(args) -> int:
-    from .validation import validate_fig1
+    from .validation import validate_fig1, validate_suspension
 
+    if args.which == "suspension":
+        args.out = args.out or "results/validate-suspension"
+        record = validate_suspension(args.out, progress=not args.quiet and sys.stderr.isatty(), overrides=args.set or [])
+        for c in record["checks"]:
+            print(f"{'PASS' if c['passed'] else 'FAIL'}  {c['name']:75s} {c['measured']:.4g} {c['relation']} {c['against']:.4g}")
+        print(f"figure: {record['figure']}")
+        print(f"record: {Path(args.out) / 'validation.json'}")
+        return 0 if record["passed"] else 1
     if args.which != "fig1":
-        raise CaseError(f"unknown validation '{args.which}' (available: fig1)")
+        raise CaseError(f"unknown validation '{args.which}' (available: fig1, suspension)")
     res = [float(r) for r in args.resolutions.split(",")] if args.resolutions else None
+    args.out = args.out or "results/validate-fig1"
     record = validate_fig1(args.out, resolutions=res, progress=not args.quiet and sys.stderr.isatty(), overrides=args.set or [])
     for c in record["checks"]:
         print(f"{'PASS' if c['passed'] else 'FAIL'}  {c['name']:45s} measured {c['measured']:.4g}  limit {c['limit']:g}")
@@ -165,9 +174,9 @@ def main(argv=None) -> int:
     p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a case key, e.g. gas.temperature_K=350")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_run)
-    p = sub.add_parser("validate", help="validate SPH against the 1-D model (fig1)")
-    p.add_argument("which", help="fig1")
-    p.add_argument("--out", default="results/validate-fig1", help="output folder")
+    p = sub.add_parser("validate", help="validate SPH against the 1-D model (fig1) or the paper's suspension claims (suspension)")
+    p.add_argument("which", help="fig1 or suspension")
+    p.add_argument("--out", help="output folder (default results/validate-<which>)")
     p.add_argument("--resolutions", help="comma-separated extra SPH resolutions in particles per radius, e.g. 8,10,14")
     p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a key in all three cases")
     p.add_argument("--quiet", action="store_true", help="no progress bar")

@@ -41,7 +41,7 @@ class Flow(_Section):
     solid_solid: float = Field(1.0, ge=0, le=10, description="solid-solid factor of s")
     liquid_liquid: float = Field(1.0, ge=0, le=10, description="liquid-liquid factor of s")
     shifting: float = Field(0.0, ge=0, le=10, description="particle shifting coefficient (Lind et al. 2012), 0 = off")
-    relax: float = Field(0.0, ge=0, le=1, description="weight of the density-invariant PPE source (0: divergence-free projection only)")
+    relax: float = Field(0.05, ge=0, le=1, description="weight of the density-invariant PPE source, which closes the vacancies left by evaporated particles (0: divergence-free projection only)")
 
 
 class Drying(_Section):

@@ -10,7 +10,8 @@ One step of :meth:`FlowSolver.step`, in this fixed order (Shao & Lo 2003; Koshiz
 4. corrector ``v^{n+1} = v* - dt grad p / rho`` (eq 19), ``x^{n+1} = x^n + dt (v^n + v^{n+1})/2``,
    plus optional particle shifting (:mod:`dropsph.physics.shifting`) of liquid particles;
 5. rigid bodies: each body's particles take the body's rigid velocity (momentum conserving) and
-   move rigidly from ``x^n`` (:mod:`dropsph.physics.rigid`);
+   move rigidly from ``x^n`` (:mod:`dropsph.physics.rigid`); bodies closer than ``l0`` to each
+   other or to fixed particles are pushed apart (inelastic contact);
 6. evaporation of liquid surface particles (:mod:`dropsph.physics.evaporation`), if set.
 
 Solid particles take part in steps 1-4 as liquid.  Drying liquid particles keep their initial
@@ -140,6 +141,7 @@ class FlowSolver:
         if self.bodies is not None:
             V, omega, v_new = self.bodies.rigid_velocities(x_new, v_new, self.flow_mass)
             x_new, v_new = self.bodies.advance(V, omega, dt, x_new, v_new)
+            x_new, v_new = self.bodies.resolve_contacts(x_new, v_new, self.flow_mass, p.spacing, self.fixed)
         if np.any(self.fixed):
             x_new = np.where(self.fixed[:, None], p.x, x_new)
         if m.evaporation is not None:

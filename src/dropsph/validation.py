@@ -84,3 +84,68 @@ def validate_fig1(out: str | Path, resolutions: list[float] | None = None, progr
         record["resolution_study"] = study
     write_json(out / "validation.json", record)
     return record
+
+
+SUSPENSION = ("suspension-large-strong", "suspension-large-weak", "suspension-small-strong", "suspension-small-weak")
+
+
+def _at_liquid_fraction(rows: list[dict], key: str, fraction: float) -> float:
+    """``key`` of the first history row whose liquid mass fraction is at or below ``fraction``
+    (the last row if none is), so that runs drying at different rates compare at equal stages."""
+    for r in rows:
+        if r["liquid_mass_fraction"] <= fraction:
+            return float(r[key])
+    return float(rows[-1][key])
+
+
+def suspension_checks(results: dict, stage: float = 0.25) -> list[dict]:
+    """The paper's claims on Figures 2 and 3 as comparisons of measured numbers.
+
+    ``results[case] = RunResult``.  Clusters and the surface coverage are compared when a run's
+    liquid has fallen to ``stage`` of its initial mass; porosity and pore size at the end."""
+    def val(case, key):
+        return _at_liquid_fraction(results[case].history, key, stage)
+
+    def final(case, key):
+        return float(results[case].summary[key])
+
+    ls, lw, ss, sw = SUSPENSION
+    checks = []
+
+    def add(name, a, b, relation):
+        passed = a > b if relation == ">" else a < b
+        checks.append({"name": name, "measured": a, "against": b, "relation": relation, "passed": bool(passed)})
+
+    for strong, weak in ((ls, lw), (ss, sw)):
+        size = strong.split("-")[1]
+        add(f"{size} solids: strong attraction keeps more clusters (count, liquid at {stage:g})",
+            val(strong, "solid_cluster_count"), val(weak, "solid_cluster_count"), ">")
+        add(f"{size} solids: strong attraction keeps smaller clusters (mean size, liquid at {stage:g})",
+            val(strong, "mean_cluster_size"), val(weak, "mean_cluster_size"), "<")
+    add("large solids: strong attraction gives the denser product (final porosity)",
+        final(ls, "porosity"), final(lw, "porosity"), "<")
+    add("large solids: weak attraction gives the larger pores (final mean pore size)",
+        final(lw, "mean_pore_size_m"), final(ls, "mean_pore_size_m"), ">")
+    add(f"small solids, weak attraction: a partial crust (surface solid fraction, liquid at {2 * stage:g})",
+        _at_liquid_fraction(results[sw].history, "surface_solid_fraction", 2 * stage),
+        _at_liquid_fraction(results[ss].history, "surface_solid_fraction", 2 * stage), ">")
+    return checks
+
+
+def validate_suspension(out: str | Path, progress: bool = False, overrides=()) -> dict:
+    """Run the four suspension cases, draw the Figure 2/3 rows and check the paper's claims
+    (:func:`suspension_checks`); writes ``validation.json`` and ``suspension.png`` into ``out``."""
+    from .plotting import suspension_history_figure, suspension_snapshots_figure
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    results = {name: run_case(_case(name, overrides), out / name, progress=progress) for name in SUSPENSION}
+    suspension_snapshots_figure({n: out / n / "snapshots.h5" for n in SUSPENSION}, out / "suspension.png")
+    suspension_history_figure({n: results[n].history for n in SUSPENSION}, out / "suspension-drying.png")
+    checks = suspension_checks(results)
+    keys = ("liquid_mass_fraction", "porosity", "mean_pore_size_m", "solid_cluster_count", "mean_cluster_size",
+            "surface_solid_fraction", "first_period_end_s", "wall_s")
+    record = {"checks": checks, "passed": all(c["passed"] for c in checks), "figure": str(out / "suspension.png"),
+              "summaries": {n: {k: results[n].summary.get(k) for k in keys} for n in SUSPENSION}}
+    write_json(out / "validation.json", record)
+    return record

@@ -94,6 +94,63 @@ class RigidBodies:
         return x_new, v_new
 
 
+    def resolve_contacts(self, x, v, m, contact: float, fixed=None, iterations: int = 4):
+        """Keep bodies from interpenetrating: particles of two different bodies (or of a body and a
+        ``fixed`` particle) closer than ``contact`` [m] push their bodies apart along the line
+        between them, shares by inverse mass, and the approaching normal velocity is removed by an
+        equal and opposite impulse (a perfectly inelastic contact; linear momentum conserved).
+        Eq 22's short-range repulsion alone cannot do this: between two rigid discs the attraction
+        of the many pairs within the cut-off outweighs the repulsion of the few pairs below ``l0``.
+        Returns corrected ``(x, v)``; the body centres are updated."""
+        from scipy.spatial import cKDTree
+
+        fixed = np.zeros(len(x), bool) if fixed is None else np.asarray(fixed, bool)
+        owner = np.where(self.body >= 0, self.body, np.where(fixed, -2, -1))
+        idx = np.flatnonzero(owner != -1)
+        if idx.size == 0 or self.count == 0:
+            return x, v
+        mass = np.bincount(self.body[self.body >= 0], weights=m[self.body >= 0], minlength=self.count)
+        inv = np.where(mass > 0, 1.0 / np.where(mass > 0, mass, 1.0), 0.0)
+        x, v = x.copy(), v.copy()
+        for _ in range(iterations):
+            pairs = cKDTree(x[idx]).query_pairs(contact, output_type="ndarray")
+            if pairs.size == 0:
+                break
+            a, b = idx[pairs[:, 0]], idx[pairs[:, 1]]
+            oa, ob = owner[a], owner[b]
+            keep = (oa != ob) & ((oa >= 0) | (ob >= 0))
+            if not np.any(keep):
+                break
+            a, b, oa, ob = a[keep], b[keep], oa[keep], ob[keep]
+            d = x[a] - x[b]
+            r = np.linalg.norm(d, axis=1)
+            overlap = contact - r
+            # the deepest contact of each pair of bodies
+            key = np.minimum(oa, ob) * (self.count + 2) + np.maximum(oa, ob)
+            order = np.lexsort((-overlap, key))
+            first = order[np.r_[True, key[order][1:] != key[order][:-1]]]
+            for k in first:
+                ia, ib = oa[k], ob[k]
+                n = d[k] / r[k] if r[k] > 0 else np.eye(x.shape[1])[0]
+                wa = inv[ia] if ia >= 0 else 0.0
+                wb = inv[ib] if ib >= 0 else 0.0
+                if wa + wb == 0.0:
+                    continue
+                shift = overlap[k] / (wa + wb)
+                va = v[a[k]] if ia >= 0 else np.zeros_like(n)
+                vb = v[b[k]] if ib >= 0 else np.zeros_like(n)
+                approach = float(np.dot(va - vb, n))
+                impulse = -approach / (wa + wb) if approach < 0 else 0.0
+                for body_id, w, sign in ((ia, wa, 1.0), (ib, wb, -1.0)):
+                    if body_id < 0:
+                        continue
+                    sel = self.body == body_id
+                    x[sel] += sign * w * shift * n
+                    self.X[body_id] += sign * w * shift * n
+                    v[sel] += sign * w * impulse * n
+        return x, v
+
+
 def _rotation(angle, dim):
     """Rotation matrix by ``angle`` (2-D: scalar rad; 3-D: rotation vector, Rodrigues)."""
     if dim == 2:
