@@ -149,3 +149,27 @@ def test_particle_shifting_evens_out_a_disordered_patch(rng):
         x = x + shifting_displacement(p.volume, pairs, free_surface(p.volume, pairs), 0.2 * L0**2, L0)
     assert concentration_spread(x) < 0.5 * concentration_spread(p.x)
     assert ConvexHull(x).volume < 1.02 * ConvexHull(p.x).volume  # the free surface does not swell
+
+
+def test_one_pass_exact_ppe_equals_the_sparse_product():
+    from dropsph.neighbours import Boundaries, build_pairs
+    from dropsph.physics.projection import exact_projection_matrix, exact_projection_operator, free_surface
+
+    l0 = 0.25e-3
+    rng = np.random.default_rng(3)
+    ball, box = lattice.ball, lattice.box
+    layouts = [(ball(12 * l0, l0, 2), Boundaries()),
+               (box((0, 0), (10 * l0, 10 * l0), l0), Boundaries(mirror=((0, 0.0),), periodic=((1, 0.0, 10 * l0),))),
+               (ball(4 * l0, l0, 3), Boundaries())]
+    for x, b in layouts:
+        x = x + 0.1 * l0 * rng.standard_normal(x.shape)
+        if b.mirror:
+            x[:, 0] = np.abs(x[:, 0])
+        pairs = build_pairs(x, 1.55 * l0, b)
+        n = len(x)
+        vol = np.full(n, l0 ** x.shape[1])
+        rho = 998.0 * (1 + 0.1 * rng.random(n))
+        free = free_surface(vol, pairs, 0.75)
+        A, _, _ = exact_projection_matrix(vol, vol * rho, rho, pairs, free)
+        B = exact_projection_operator(vol, vol * rho, rho, pairs, free)
+        assert abs(A - B).max() <= 1e-12 * abs(A).max()

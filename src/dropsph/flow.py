@@ -32,7 +32,7 @@ from .neighbours import Boundaries, build_pairs
 from .operators import density_summation
 from .particles import Particles, Phase
 from .physics.pairwise import cohesion_acceleration
-from .physics.projection import (PressureSolver, divergence, exact_projection_matrix, free_surface, ppe_matrix,
+from .physics.projection import (PressureSolver, divergence, exact_projection_operator, free_surface, ppe_matrix,
                                  pressure_acceleration, viscous_acceleration)
 from .physics.rigid import RigidBodies
 from .physics.shifting import shifting_displacement
@@ -123,7 +123,7 @@ class FlowSolver:
             rho_star = density_summation(self.flow_mass, pairs_s)
             rhs = rhs + m.relax * (p.rho - rho_star) / (p.rho * dt * dt)
         if m.ppe == "exact":
-            A, _, G = exact_projection_matrix(vol, self.flow_mass, p.rho, pairs_s, free)
+            A = exact_projection_operator(vol, self.flow_mass, p.rho, pairs_s, free)
         elif m.ppe == "shao-lo":
             A = ppe_matrix(vol, p.rho, pairs_s, self.eta, free)
         else:
