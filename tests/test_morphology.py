@@ -138,8 +138,13 @@ def test_figure_and_compare(short_run, tmp_path):
     assert r.returncode == 0, r.stderr
     rows = {line.split()[0]: line.split()[1:] for line in r.stdout.splitlines()[1:]}
     assert rows["porosity"][0] == rows["porosity"][1]
-    r = run_cli("compare", str(tmp_path / "missing"))
-    assert r.returncode == 2 and "no summary.json" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+    for bad in (tmp_path / "missing", fig):
+        r = run_cli("compare", str(bad))
+        assert r.returncode == 2 and "no summary.json" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+    (tmp_path / "broken").mkdir()
+    (tmp_path / "broken" / "summary.json").write_text("{")
+    r = run_cli("figure", str(tmp_path / "broken"), "--out", str(tmp_path / "f2.png"))
+    assert r.returncode == 2 and "not valid JSON" in r.stderr and not (tmp_path / "f2.png").exists()
 
 
 @pytest.mark.parametrize("override, key", [
@@ -162,3 +167,23 @@ def test_calibrate_cli():
     sigma = float(r.stdout.split("Kirkwood-Buff, lattice)")[1].split()[0])
     assert sigma == pytest.approx(2 * flat_surface_tension(1.0), rel=1e-5)
     assert run_cli("calibrate", "--s", "-1").returncode == 2
+
+
+def test_liquid_droplet_dries_at_a_constant_normalised_rate(tmp_path):
+    """With liquid all over its surface the drying rate follows the droplet's perimeter: the
+    normalised rate stays constant (the falling rate with solids is checked in ``make validate``)."""
+    import tomllib
+
+    from dropsph import cases
+    from dropsph.config import apply_override, validate
+    from dropsph.runner import run_case
+
+    data = tomllib.loads(cases.text("suspension-large-strong"))
+    for o in ("geometry.radius_m=2.5e-3", "geometry.solid_pitch_spacings=40", "run.t_end_s=0.5",
+              "run.output_interval_s=0.05"):
+        apply_override(data, o)
+    res = run_case(validate(data), tmp_path / "liquid", figures=False)
+    rate = np.array([r["normalised_drying_rate"] for r in res.history if r["t_s"] >= 0.1])
+    assert res.history[-1]["liquid_mass_fraction"] < 0.8
+    assert np.all(rate > 0.9)
+    assert np.max(np.abs(rate / rate.mean() - 1)) < 0.05

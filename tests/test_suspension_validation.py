@@ -18,7 +18,7 @@ pytestmark = pytest.mark.validation
 def test_suspension_claims_of_the_paper(tmp_path):
     path = os.environ.get("DROPSPH_SUSPENSION_RECORD")
     record = json.loads(Path(path).read_text()) if path else validate_suspension(tmp_path)
-    assert len(record["checks"]) == 7
+    assert len(record["checks"]) == 11
     failed = [c for c in record["checks"] if not c["passed"]]
     assert not failed, failed
     assert Path(record["figure"]).stat().st_size > 10_000

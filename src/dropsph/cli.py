@@ -60,8 +60,10 @@ def _summary(folder: str) -> dict:
     path = Path(folder) / "summary.json"
     try:
         return json.loads(path.read_text())
-    except FileNotFoundError:
+    except (FileNotFoundError, NotADirectoryError):
         raise CaseError(f"not a run folder (no summary.json): {folder}") from None
+    except OSError as err:
+        raise CaseError(f"cannot read {path}: {err.strerror}") from None
     except json.JSONDecodeError:
         raise CaseError(f"{path}: not valid JSON") from None
 

@@ -126,6 +126,11 @@ def suspension_checks(results: dict, stage: float = 0.25) -> list[dict]:
         final(ls, "porosity"), final(lw, "porosity"), "<")
     add("large solids: weak attraction gives the larger pores (final mean pore size)",
         final(lw, "mean_pore_size_m"), final(ls, "mean_pore_size_m"), ">")
+    for case in SUSPENSION:
+        rows = results[case].history
+        early = max(r["normalised_drying_rate"] for r in rows if 0 < r["t_s"] <= 0.5)
+        add(f"{case}: the drying rate falls as solids cover the surface (final / first-period normalised rate)",
+            rows[-1]["normalised_drying_rate"] / early, 0.5, "<")
     add(f"small solids, weak attraction: a partial crust (surface solid fraction, liquid at {2 * stage:g})",
         _at_liquid_fraction(results[sw].history, "surface_solid_fraction", 2 * stage),
         _at_liquid_fraction(results[ss].history, "surface_solid_fraction", 2 * stage), ">")
