@@ -187,3 +187,16 @@ def test_liquid_droplet_dries_at_a_constant_normalised_rate(tmp_path):
     assert res.history[-1]["liquid_mass_fraction"] < 0.8
     assert np.all(rate > 0.9)
     assert np.max(np.abs(rate / rate.mean() - 1)) < 0.05
+
+
+def test_virial_pressure_is_negative_for_attraction_and_positive_for_repulsion():
+    from dropsph.calibrate import virial_pressure
+    from dropsph.flow import FlowModels, FlowSolver
+    from dropsph.particles import Particles
+    from dropsph.physics.pairwise import strength_table
+
+    for gap, sign in ((2.0, -1.0), (0.6, 1.0)):
+        x = np.array([[0.0, 0.0], [gap * L0, 0.0]])
+        p = Particles.from_arrays(x, Phase.LIQUID, L0, 300.0, 998.0)
+        pv = virial_pressure(FlowSolver(p, FlowModels(cohesion=strength_table(1.0))))
+        assert np.all(np.sign(pv) == sign) and pv[0] == pytest.approx(pv[1])

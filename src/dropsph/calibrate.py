@@ -9,8 +9,9 @@ factors, and asks that this parameterisation "be validated intensely".  Three me
   acceleration (positive repels).  Isotropic pressure does not contribute.  Exact for the lattice,
   no dynamics; ``sigma`` is linear in ``s``.
 * :func:`laplace_surface_tension`: a disc of liquid at rest (cohesion only) is run until it has
-  settled; the mean mechanical pressure inside (the projection pressure plus the virial pressure
-  of the pair forces, ``p_vir,i = (rho_i / 2 dim) sum_j r_ij . f_ij``) gives
+  settled; the mean mechanical pressure inside (the projection pressure, the virial pressure
+  of the pair forces, ``p_vir,i = (rho_i / 2 dim) sum_j r_ij . f_ij``, and the kinetic pressure of
+  the particles' agitation, ``rho_i |v_i - <v>|^2 / dim``) gives
   ``sigma = p_in R`` (2-D Laplace law), measured for growing discs so that its convergence shows.
 * :func:`contact_angle`: a sessile half-disc of liquid on a fixed solid wall (several particle
   layers) settles; a circle fitted to its free surface above the wall meets the wall plane at the
@@ -95,7 +96,9 @@ def laplace_surface_tension(s: float, radius_spacings: float = 10.0, spacing: fl
             area = p.n * spacing**2
             R = np.sqrt(area / np.pi)
             inside = r < 0.5 * R
-            total = solver.pressure + virial_pressure(solver)
+            v = p.v - p.v.mean(axis=0)
+            kinetic = p.rho * np.sum(v * v, axis=1) / p.dim  # momentum flux of the particles' agitation
+            total = solver.pressure + virial_pressure(solver) + kinetic
             samples.append((float(total[inside].mean()), R))
     pres = np.array([a for a, _ in samples])
     R = samples[-1][1]
