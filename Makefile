@@ -27,6 +27,7 @@ validate: $(STAMP)
 bench: $(STAMP)
 	$(PY) benchmarks/fig1.py
 	$(PY) benchmarks/convergence.py
+	$(PY) benchmarks/suspension_1s.py
 
 clean:
 	rm -rf $(VENV) runs results .pytest_cache
