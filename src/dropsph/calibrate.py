@@ -66,13 +66,15 @@ def virial_pressure(solver: FlowSolver) -> np.ndarray:
 @dataclass
 class LaplaceResult:
     """``radius_m`` of the settled disc, ``pressure_Pa`` (mechanical, inside), ``sigma_N_m`` = p R,
-    ``pressure_spread_Pa`` (standard deviation of the time samples), ``particles``."""
+    ``pressure_spread_Pa`` (standard deviation of the time samples), ``sigma_error_N_m`` (standard
+    error of ``sigma`` from the means of 10 consecutive blocks of samples), ``particles``."""
 
     radius_m: float
     pressure_Pa: float
     sigma_N_m: float
     pressure_spread_Pa: float
     particles: int
+    sigma_error_N_m: float = float("nan")
 
 
 def _liquid_disc(radius_spacings, spacing, s, density, viscosity):
@@ -102,7 +104,9 @@ def laplace_surface_tension(s: float, radius_spacings: float = 10.0, spacing: fl
             samples.append((float(total[inside].mean()), R))
     pres = np.array([a for a, _ in samples])
     R = samples[-1][1]
-    return LaplaceResult(R, float(pres.mean()), float(pres.mean() * R), float(pres.std()), solver.p.n)
+    blocks = np.array([b.mean() for b in np.array_split(pres, 10) if b.size])
+    error = float(blocks.std(ddof=1) / np.sqrt(blocks.size) * R) if blocks.size > 1 else float("nan")
+    return LaplaceResult(R, float(pres.mean()), float(pres.mean() * R), float(pres.std()), solver.p.n, error)
 
 
 @dataclass

@@ -120,9 +120,12 @@ def _cmd_calibrate(args) -> int:
     print(f"pair strength s = {args.s:g} m/s^2, spacing {args.spacing:g} m, cut-off 3.1 spacings")
     print(f"flat-surface tension (Kirkwood-Buff, lattice)   {sigma:.6g} N/m")
     for r in _floats(args.laplace, "--laplace"):
-        res = laplace_surface_tension(args.s, r, args.spacing)
+        if args.average <= 0:
+            raise CaseError(f"--average: must be > 0 s, got {args.average}")
+        res = laplace_surface_tension(args.s, r, args.spacing, average_s=args.average)
         print(f"Laplace disc R = {r:g} spacings ({res.particles} particles): p_in = {res.pressure_Pa:.4g} Pa "
-              f"(spread {res.pressure_spread_Pa:.3g} Pa), sigma = p R = {res.sigma_N_m:.4g} N/m")
+              f"(spread {res.pressure_spread_Pa:.3g} Pa), sigma = p R = {res.sigma_N_m:.4g} "
+              f"± {res.sigma_error_N_m:.2g} N/m")
     for f in _floats(args.contact_angle, "--contact-angle"):
         res = contact_angle(f, args.s, spacing=args.spacing)
         print(f"contact angle, liquid-solid factor {f:g}: {res.angle_deg:.1f} deg (Young estimate 2f-1: {res.young_deg:.1f} deg)")
@@ -193,7 +196,8 @@ def main(argv=None) -> int:
     p = sub.add_parser("calibrate", help="surface tension and contact angle of the pair force (eq 22)")
     p.add_argument("--s", type=float, default=1.0, help="pair strength s, m/s^2 (default 1)")
     p.add_argument("--spacing", type=float, default=0.25e-3, help="particle spacing, m")
-    p.add_argument("--laplace", help="disc radii in spacings for the Laplace-pressure measurement, e.g. 6,9,12")
+    p.add_argument("--laplace", help="disc radii in spacings for the Laplace-pressure measurement, e.g. 8,12,16")
+    p.add_argument("--average", type=float, default=0.15, help="averaging time of the Laplace measurement, s")
     p.add_argument("--contact-angle", help="liquid-solid factors for sessile-drop contact angles, e.g. 0.5,0.9")
     p.set_defaults(func=_cmd_calibrate)
     args = parser.parse_args(argv)
