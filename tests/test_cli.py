@@ -1,16 +1,10 @@
 import json
-import subprocess
-import sys
 
 import h5py
 import pytest
 
 from dropsph.cli import main
 from dropsph.io import read_history
-
-
-def run_cli(*args):
-    return subprocess.run([sys.executable, "-m", "dropsph.cli", *args], capture_output=True, text=True)
 
 
 def test_version_and_cases(capsys):
@@ -24,19 +18,24 @@ def test_version_and_cases(capsys):
 
 
 @pytest.mark.parametrize(
-    "override, key",
+    "case, override, key",
     [
-        ("geometry.radius_mm=1", "geometry.radius_mm"),
-        ("geometry.radius_m=-1e-3", "geometry.radius_m"),
-        ("gas.relative_humidity=1.5", "gas.relative_humidity"),
-        ("initial.temperature_K=-5", "initial.temperature_K"),
-        ("gas.temperature_K='hot'", "gas.temperature_K"),
-        ("colour=3", "colour"),
+        ("fig1-heatup", "geometry.radius_mm=1", "geometry.radius_mm"),
+        ("fig1-heatup", "geometry.radius_m=-1e-3", "geometry.radius_m"),
+        ("fig1-heatup", "gas.relative_humidity=1.5", "gas.relative_humidity"),
+        ("fig1-heatup", "initial.temperature_K=-5", "initial.temperature_K"),
+        ("fig1-heatup", "gas.temperature_K='hot'", "gas.temperature_K"),
+        ("fig1-heatup", "colour=3", "colour"),
+        ("suspension-large-strong", "geometry.radius_m=0.5e-3", "geometry.radius_m"),
+        ("suspension-large-strong", "model='reference1d'", "model"),
+        ("suspension-large-strong", "geometry.solid_pitch_spacings=2", "geometry.solid_pitch_spacings"),
+        ("suspension-large-strong", "flow.cohesion_m_s2=-1", "flow.cohesion_m_s2"),
+        ("suspension-large-strong", "drying.layers=5", "drying.layers"),
     ],
 )
-def test_bad_input_is_one_line_exit_2_and_writes_nothing(tmp_path, override, key):
+def test_bad_input_is_one_line_exit_2_and_writes_nothing(tmp_path, run_cli, case, override, key):
     out = tmp_path / "run"
-    r = run_cli("run", "fig1-heatup", "--out", str(out), "--set", override)
+    r = run_cli("run", case, "--out", str(out), "--set", override)
     assert r.returncode == 2
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and key in lines[0]
@@ -44,7 +43,7 @@ def test_bad_input_is_one_line_exit_2_and_writes_nothing(tmp_path, override, key
     assert list(tmp_path.iterdir()) == []
 
 
-def test_unknown_key_in_case_file(tmp_path):
+def test_unknown_key_in_case_file(tmp_path, run_cli):
     case = tmp_path / "bad.toml"
     case.write_text('[gas]\ntemperature_K = 330.0\nhumidity = 0.3\n')
     r = run_cli("run", str(case), "--out", str(tmp_path / "o"))
@@ -52,7 +51,7 @@ def test_unknown_key_in_case_file(tmp_path):
     assert not (tmp_path / "o").exists()
 
 
-def test_unknown_case_name(tmp_path):
+def test_unknown_case_name(tmp_path, run_cli):
     r = run_cli("run", "no-such-case", "--out", str(tmp_path / "o"))
     assert r.returncode == 2 and "no-such-case" in r.stderr
 

@@ -1,8 +1,6 @@
 """Morphology analysis of suspension structures, the calibration of eq 22 and the suspension run path."""
 
 import json
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -96,12 +94,8 @@ def test_fixed_particles_stay_in_place():
     assert np.max(np.abs(solver.p.x[len(wall):] - drop)) > 0  # the liquid moves
 
 
-def run_cli(*args):
-    return subprocess.run([sys.executable, "-m", "dropsph.cli", *args], capture_output=True, text=True)
-
-
 @pytest.fixture(scope="module")
-def short_run(tmp_path_factory):
+def short_run(tmp_path_factory, run_cli):
     out = tmp_path_factory.mktemp("susp") / "run"
     r = run_cli("run", "suspension-small-weak", "--out", str(out), "--quiet", "--set", "run.t_end_s=0.05",
                 "--set", "geometry.radius_m=2.5e-3")
@@ -129,7 +123,7 @@ def test_suspension_run_writes_morphology(short_run):
     assert (short_run / "snapshots.png").exists() and (short_run / "history.png").exists()
 
 
-def test_figure_and_compare(short_run, tmp_path):
+def test_figure_and_compare(short_run, tmp_path, run_cli):
     fig = tmp_path / "fig.png"
     r = run_cli("figure", str(short_run), str(short_run), "--out", str(fig))
     assert r.returncode == 0, r.stderr
@@ -147,21 +141,7 @@ def test_figure_and_compare(short_run, tmp_path):
     assert r.returncode == 2 and "not valid JSON" in r.stderr and not (tmp_path / "f2.png").exists()
 
 
-@pytest.mark.parametrize("override, key", [
-    ("geometry.radius_m=0.5e-3", "geometry.radius_m"),
-    ("model='reference1d'", "model"),
-    ("geometry.solid_pitch_spacings=2", "geometry.solid_pitch_spacings"),
-    ("flow.cohesion_m_s2=-1", "flow.cohesion_m_s2"),
-    ("drying.layers=5", "drying.layers"),
-])
-def test_bad_suspension_input(tmp_path, override, key):
-    out = tmp_path / "o"
-    r = run_cli("run", "suspension-large-strong", "--out", str(out), "--set", override)
-    assert r.returncode == 2 and key in r.stderr and len(r.stderr.strip().splitlines()) == 1
-    assert list(tmp_path.iterdir()) == []
-
-
-def test_calibrate_cli():
+def test_calibrate_cli(run_cli):
     r = run_cli("calibrate", "--s", "2")
     assert r.returncode == 0, r.stderr
     sigma = float(r.stdout.split("Kirkwood-Buff, lattice)")[1].split()[0])

@@ -103,7 +103,7 @@ def run_suspension(case: Case, folder: Path, progress: bool = False) -> tuple[li
         snaps.close()
         if bar is not None:
             bar.close()
-    summary = summarise_suspension(case, rows, solver)
+    summary = summarise_suspension(case, rows, obs)
     summary.update({"steps": solver.steps, "particles": solver.p.n})
     return rows, summary
 

@@ -61,8 +61,10 @@ class SuspensionObserver:
         return float(ev.evaporated) if ev is not None else 0.0
 
     def observe(self) -> dict:
+        """The history row of the current state; its surface areas, cluster sizes and pore
+        structure are kept (``area``, ``sizes``, ``pores``) for the snapshot and the summary."""
         s, p, mo = self.solver, self.solver.p, self.case.morphology
-        area = surface_areas(s)
+        area = self.area = surface_areas(s)
         cond = p.condensed
         liquid_mass = float(p.m[p.liquid].sum())
         evaporated = self.evaporated()
@@ -74,8 +76,8 @@ class SuspensionObserver:
         cond_area = float(np.sum(s.flow_mass[cond] / p.rho[cond]))
         r_eq = np.sqrt(cond_area / np.pi)
         reference_rate = self.flux * 2.0 * np.pi * r_eq
-        sizes = solid_clusters(p.x, p.body, p.phase, p.spacing, mo.contact_spacings)
-        pores = pore_structure(p.x, p.phase, p.spacing, mo.voxels_per_spacing, mo.closing_spacings)
+        sizes = self.sizes = solid_clusters(p.x, p.body, p.phase, p.spacing, mo.contact_spacings)
+        pores = self.pores = pore_structure(p.x, p.phase, p.spacing, mo.voxels_per_spacing, mo.closing_spacings)
         T = float(self.case.initial.temperature_K)
         return {
             "t_s": s.t, "liquid_mass_kg": liquid_mass, "equivalent_radius_m": r_eq,
@@ -91,9 +93,10 @@ class SuspensionObserver:
         }
 
     def fields(self) -> dict:
+        """Snapshot fields of the state last observed."""
         s, p = self.solver, self.solver.p
         return {"x": p.x, "v": p.v, "m": p.m, "phase": p.phase, "body": p.body, "pressure": s.pressure,
-                "surface_area": surface_areas(s)}
+                "surface_area": self.area}
 
 
 def first_period_end(t, normalised_rate, threshold: float) -> float:
@@ -103,12 +106,11 @@ def first_period_end(t, normalised_rate, threshold: float) -> float:
     return float(t[below[0]]) if below.size else float("nan")
 
 
-def summarise_suspension(case: Case, rows: list[dict], solver) -> dict:
-    """Morphology numbers at the end of the run plus the first-period end and the distributions."""
-    p, mo = solver.p, case.morphology
+def summarise_suspension(case: Case, rows: list[dict], observer: SuspensionObserver) -> dict:
+    """Morphology numbers of the last observed state plus the first-period end and the distributions."""
+    p, mo = observer.solver.p, case.morphology
     last = rows[-1]
-    sizes = solid_clusters(p.x, p.body, p.phase, p.spacing, mo.contact_spacings)
-    pores = pore_structure(p.x, p.phase, p.spacing, mo.voxels_per_spacing, mo.closing_spacings)
+    sizes, pores = observer.sizes, observer.pores
     t = [r["t_s"] for r in rows]
     return {
         "case": case.name, "model": case.model, "t_end_s": float(last["t_s"]),

@@ -17,7 +17,7 @@ import numpy as np
 
 from ..neighbours import PairList
 from ..particles import Phase
-from .surface import moved_surface_area, surface_weight
+from .surface import surface_weight
 
 
 def scaled_flux(spacing: float, density: float, layers: float = 5.0, period: float = 1.0) -> float:
@@ -35,30 +35,23 @@ class ScaledEvaporation:
     evaporated: float = 0.0  # kg (per unit depth in 2-D)
 
     initial_mass: np.ndarray | None = None
-    moved_surface: bool = False
 
     def areas(self, particles, pairs: PairList) -> np.ndarray:
         """Surface area of each liquid particle [m^(dim-1)] from the condensed colour.
 
         A particle counts with its initial volume until it is empty (the flow keeps that volume,
-        :mod:`dropsph.flow`), so the area is the outline of the particle set.  With
-        ``moved_surface`` the surface also moves in by the missing depth of partly evaporated
-        particles, as for fixed particles (:meth:`dropsph.simulation.Simulation.surface`); for
-        moving particles that double counts: the outer layer of a droplet empties unevenly, and
-        the exposed particles beneath would evaporate while the outer ones still count, which
-        doubled the drying rate of a suspension droplet."""
+        :mod:`dropsph.flow`), so the area is the outline of the particle set.  Unlike fixed
+        particles (:meth:`dropsph.simulation.Simulation.surface`) the surface is not moved in by
+        the missing depth of partly evaporated particles: the outer layer of a moving droplet
+        empties unevenly, and counting the exposed particles beneath as well doubled the drying
+        rate of a suspension droplet."""
         p = particles
         if self.initial_mass is None:
             self.initial_mass = p.m.copy()
         vol0 = self.initial_mass / p.rho
         cond = p.condensed & (p.m > 0)
-        s, _, kappa = surface_weight(p.x, vol0, cond, pairs, p.spacing, self.cutoff_spacings)
-        area = np.where(cond, s * vol0, 0.0)
-        if not self.moved_surface:
-            return np.where(p.liquid & cond, area, 0.0)
-        fill = np.where(p.liquid, p.m / self.initial_mass, 1.0)
-        area = moved_surface_area(area, kappa, np.where(cond, vol0, 0.0), fill, pairs, p.spacing, self.cutoff_spacings)
-        return np.where(p.liquid & cond, area, 0.0)
+        s, _, _ = surface_weight(p.x, vol0, cond, pairs, p.spacing, self.cutoff_spacings)
+        return np.where(p.liquid & cond, s * vol0, 0.0)
 
     def apply(self, particles, pairs: PairList, dt: float) -> np.ndarray:
         """Remove ``dt A_i m''`` of mass from the liquid particles; returns the areas used."""
