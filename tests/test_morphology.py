@@ -180,3 +180,12 @@ def test_virial_pressure_is_negative_for_attraction_and_positive_for_repulsion()
         p = Particles.from_arrays(x, Phase.LIQUID, L0, 300.0, 998.0)
         pv = virial_pressure(FlowSolver(p, FlowModels(cohesion=strength_table(1.0))))
         assert np.all(np.sign(pv) == sign) and pv[0] == pytest.approx(pv[1])
+
+
+def test_contact_angle_falls_as_the_liquid_solid_attraction_grows():
+    from dropsph.calibrate import contact_angle
+    weak = contact_angle(0.5, radius_spacings=8, settle_s=0.3, average_s=0.3)
+    strong = contact_angle(1.3, radius_spacings=8, settle_s=0.3, average_s=0.3)
+    assert weak.samples > 10 and strong.samples > 10
+    assert weak.angle_deg > 110.0  # non-wetting: the drop beads up
+    assert strong.angle_deg < 75.0  # wetting: the drop spreads

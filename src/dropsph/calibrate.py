@@ -13,9 +13,10 @@ factors, and asks that this parameterisation "be validated intensely".  Three me
   of the pair forces, ``p_vir,i = (rho_i / 2 dim) sum_j r_ij . f_ij``, and the kinetic pressure of
   the particles' agitation, ``rho_i |v_i - <v>|^2 / dim``) gives
   ``sigma = p_in R`` (2-D Laplace law), measured for growing discs so that its convergence shows.
-* :func:`contact_angle`: a sessile half-disc of liquid on a fixed solid wall (several particle
-  layers) settles; a circle fitted to its free surface above the wall meets the wall plane at the
-  contact angle, ``cos theta = (y_wall - y_centre) / R``.  For pair forces of one shape and equal
+* :func:`contact_angle`: a sessile half-disc of liquid on a solid slab (several particle layers,
+  one free rigid body like the suspended solids) settles; a circle fitted to its free surface
+  above the slab meets the slab's plane at the contact angle, ``cos theta = (y_wall - y_centre) / R``
+  (in the slab's frame).  For pair forces of one shape and equal
   number densities, Young's law with ``sigma_SV ~ s_SS``, ``sigma_LV ~ s_LL`` and
   ``sigma_SL ~ s_SS + s_LL - 2 s_LS`` predicts ``cos theta = 2 f_LS - 1`` (reported beside it).
 
@@ -111,44 +112,77 @@ def laplace_surface_tension(s: float, radius_spacings: float = 10.0, spacing: fl
 
 @dataclass
 class ContactAngleResult:
-    """Measured ``angle_deg``, Young's estimate ``young_deg`` (``cos = 2 f - 1``, clipped), the
-    fitted circle (``centre_m``, ``radius_m``) and the wall plane ``wall_y_m``."""
+    """``angle_deg``: mean of the angles sampled over the averaging time, ``angle_spread_deg``
+    their standard deviation; Young's estimate ``young_deg`` (``cos = 2 f - 1``, clipped); the
+    last fitted circle (``centre_m``, ``radius_m``) and the wall plane ``wall_y_m``, in the slab's
+    frame; ``samples`` angles averaged."""
 
     angle_deg: float
     young_deg: float
     centre_m: tuple
     radius_m: float
     wall_y_m: float
+    angle_spread_deg: float = float("nan")
+    samples: int = 0
+
+
+def _angle_on_slab(solver: FlowSolver, spacing: float):
+    """Contact angle [deg], fitted circle centre and radius [m] and the slab plane [m] of the
+    current state, in the frame of the slab (origin at its centre, x along its long axis)."""
+    p = solver.p
+    solid = p.phase == Phase.SOLID
+    centre = p.x[solid].mean(axis=0)
+    d = p.x[solid] - centre
+    evals, evecs = np.linalg.eigh(d.T @ d)
+    ex = evecs[:, np.argmax(evals)]
+    ey = np.array([-ex[1], ex[0]])
+    local = np.column_stack([(p.x - centre) @ ex, (p.x - centre) @ ey])
+    if local[~solid, 1].mean() < 0:  # keep the drop on the +y side
+        local[:, 1] *= -1.0
+    y_wall = float(local[solid, 1].max() + 0.5 * spacing)
+    free = solver.last["free"] & p.liquid
+    pts = local[free & (local[:, 1] > y_wall + 2.0 * spacing)]
+    # algebraic circle fit x^2 + y^2 + D x + E y + F = 0
+    A = np.column_stack([pts[:, 0], pts[:, 1], np.ones(len(pts))])
+    D, E, F = np.linalg.lstsq(A, -(pts[:, 0] ** 2 + pts[:, 1] ** 2), rcond=None)[0]
+    xc, yc = -0.5 * D, -0.5 * E
+    # the free-surface particles lie about half a spacing inside the surface
+    R = float(np.sqrt(xc * xc + yc * yc - F)) + 0.5 * spacing
+    angle = float(np.degrees(np.arccos(np.clip((y_wall - yc) / R, -1.0, 1.0))))
+    return angle, (float(xc), float(yc)), R, y_wall
 
 
 def contact_angle(liquid_solid: float, s: float = 1.0, radius_spacings: float = 10.0, spacing: float = 0.25e-3,
-                  density: float = 998.0, viscosity: float = 1e-3, settle_s: float = 0.4,
-                  dt_max: float = 2e-3) -> ContactAngleResult:
-    """Contact angle [deg] of a sessile liquid drop on a fixed solid wall for the liquid-solid factor."""
+                  density: float = 998.0, viscosity: float = 1e-3, settle_s: float = 0.6, average_s: float = 0.6,
+                  dt_max: float = 2e-3, sample_every_s: float = 0.02) -> ContactAngleResult:
+    """Contact angle [deg] of a sessile liquid drop on a solid slab for the liquid-solid factor.
+
+    The slab (four particle layers, eight drop radii wide) is one free rigid body, like the
+    suspended solids of a suspension run (it moves and turns under the liquid's forces; total
+    momentum is conserved).  The drop starts as a half disc; after ``settle_s`` the angle of a
+    circle fitted to its free surface is sampled every ``sample_every_s`` for ``average_s``."""
     R0 = radius_spacings * spacing
-    half = 2.5 * R0
-    wall = box((-half, -4 * spacing), (half, 0.0), spacing)
+    half = 4.0 * R0
+    slab = box((-half, -4 * spacing), (half, 0.0), spacing)
     drop = ball(R0, spacing, 2)
     drop = drop[drop[:, 1] > 0]
-    x = np.vstack([wall, drop])
-    phase = np.concatenate([np.full(len(wall), Phase.SOLID), np.full(len(drop), Phase.LIQUID)]).astype(np.int8)
-    p = Particles.from_arrays(x, phase, spacing, 300.0, density)
+    x = np.vstack([slab, drop])
+    phase = np.concatenate([np.full(len(slab), Phase.SOLID), np.full(len(drop), Phase.LIQUID)]).astype(np.int8)
+    p = Particles.from_arrays(x, phase, spacing, 300.0, density, body=np.where(phase == Phase.SOLID, 0, -1))
     models = FlowModels(density=density, viscosity=viscosity, cohesion=strength_table(s, liquid_solid=liquid_solid))
-    solver = FlowSolver(p, models, fixed=phase == Phase.SOLID)
-    while solver.t < settle_s:
+    solver = FlowSolver(p, models)
+    angles, fit = [], None
+    next_sample = settle_s
+    while solver.t < settle_s + average_s:
         solver.step(min(dt_max, solver.stable_dt()))
-    y_wall = float(wall[:, 1].max() + 0.5 * spacing)
-    liquid = solver.p.liquid
-    free = solver.last["free"] & liquid
-    pts = solver.p.x[free & (solver.p.x[:, 1] > y_wall + 2.0 * spacing)]
-    # algebraic circle fit x^2 + y^2 + D x + E y + F = 0
-    A = np.column_stack([pts[:, 0], pts[:, 1], np.ones(len(pts))])
-    rhs = -(pts[:, 0] ** 2 + pts[:, 1] ** 2)
-    D, E, F = np.linalg.lstsq(A, rhs, rcond=None)[0]
-    xc, yc = -0.5 * D, -0.5 * E
-    R = float(np.sqrt(xc * xc + yc * yc - F))
-    # the free-surface particles lie about half a spacing inside the surface
-    R_surface = R + 0.5 * spacing
-    cos_t = np.clip((y_wall - yc) / R_surface, -1.0, 1.0)
+        if solver.t >= next_sample:
+            fit = _angle_on_slab(solver, spacing)
+            angles.append(fit[0])
+            next_sample += sample_every_s
+    if fit is None:
+        solver.step(min(dt_max, solver.stable_dt()))
+        fit = _angle_on_slab(solver, spacing)
+        angles.append(fit[0])
     young = np.degrees(np.arccos(np.clip(2.0 * liquid_solid - 1.0, -1.0, 1.0)))
-    return ContactAngleResult(float(np.degrees(np.arccos(cos_t))), float(young), (float(xc), float(yc)), R_surface, y_wall)
+    spread = float(np.std(angles, ddof=1)) if len(angles) > 1 else float("nan")
+    return ContactAngleResult(float(np.mean(angles)), float(young), fit[1], fit[2], fit[3], spread, len(angles))
