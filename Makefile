@@ -28,6 +28,7 @@ bench: $(STAMP)
 	$(PY) benchmarks/fig1.py
 	$(PY) benchmarks/convergence.py
 	$(PY) benchmarks/suspension_1s.py
+	$(PY) benchmarks/rve.py
 
 clean:
 	rm -rf $(VENV) runs results .pytest_cache

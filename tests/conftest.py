@@ -18,3 +18,13 @@ def _run_cli(*args):
 def run_cli():
     """``dropsph`` in a subprocess: ``run_cli("run", ...)`` returns the CompletedProcess."""
     return _run_cli
+
+
+@pytest.fixture(scope="session")
+def short_run(tmp_path_factory, run_cli):
+    """A 50 ms suspension run (small solids, weak wetting, 2.5 mm droplet); its folder."""
+    out = tmp_path_factory.mktemp("susp") / "run"
+    r = run_cli("run", "suspension-small-weak", "--out", str(out), "--quiet", "--set", "run.t_end_s=0.05",
+                "--set", "geometry.radius_m=2.5e-3")
+    assert r.returncode == 0, r.stderr
+    return out

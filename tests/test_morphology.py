@@ -94,15 +94,6 @@ def test_fixed_particles_stay_in_place():
     assert np.max(np.abs(solver.p.x[len(wall):] - drop)) > 0  # the liquid moves
 
 
-@pytest.fixture(scope="module")
-def short_run(tmp_path_factory, run_cli):
-    out = tmp_path_factory.mktemp("susp") / "run"
-    r = run_cli("run", "suspension-small-weak", "--out", str(out), "--quiet", "--set", "run.t_end_s=0.05",
-                "--set", "geometry.radius_m=2.5e-3")
-    assert r.returncode == 0, r.stderr
-    return out
-
-
 def test_suspension_run_writes_morphology(short_run):
     from dropsph.io import read_history
 

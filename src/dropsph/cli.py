@@ -1,4 +1,4 @@
-"""Command-line interface: ``dropsph cases | run | validate | figure | compare | calibrate``; a thin
+"""Command-line interface: ``dropsph cases | run | validate | figure | compare | calibrate | rve``; a thin
 layer on the Python API."""
 
 from __future__ import annotations
@@ -44,6 +44,8 @@ def _cmd_run(args) -> int:
     if case.geometry.kind == "suspension":
         print(f"snapshots:  {res.folder / 'snapshots.png'}")
         keys = MORPHOLOGY_KEYS + ("wall_s",)
+    elif case.crust.solid_fraction > 0:
+        keys = ("crust_time_s", "drying_time_s", "D_eff_over_D", "biot_number", "final_T_K", "wall_s")
     for key in keys:
         if key in s and s[key] == s[key]:  # skip NaN (not defined for this case)
             print(f"{key:26s} {s[key]:.6g}")
@@ -128,7 +130,65 @@ def _cmd_calibrate(args) -> int:
               f"± {res.sigma_error_N_m:.2g} N/m")
     for f in _floats(args.contact_angle, "--contact-angle"):
         res = contact_angle(f, args.s, spacing=args.spacing)
-        print(f"contact angle, liquid-solid factor {f:g}: {res.angle_deg:.1f} deg (Young estimate 2f-1: {res.young_deg:.1f} deg)")
+        print(f"contact angle, liquid-solid factor {f:g}: {res.angle_deg:.1f} deg (spread {res.angle_spread_deg:.1f} deg "
+              f"over {res.samples} samples; Young estimate 2f-1: {res.young_deg:.1f} deg)")
+    return 0
+
+
+def _cmd_rve(args) -> int:
+    import numpy as np
+
+    from .io import write_json
+    from .rve import effective_diffusivity, random_packing, square_array, structure_from_csv, structure_from_run
+
+    sources = [a for a in ("array", "random", "structure", "run") if getattr(args, a) is not None]
+    if len(sources) != 1:
+        raise CaseError("give exactly one of --array PHI, --random PHI, --structure FILE.csv, --run DIR")
+    if args.dim not in (2, 3):
+        raise CaseError(f"--dim: must be 2 or 3, got {args.dim}")
+    if not 0 < args.spacing < 0.01:
+        raise CaseError(f"--spacing: must be in (0, 0.01) m, got {args.spacing}")
+    if args.samples < 1:
+        raise CaseError(f"--samples: must be >= 1, got {args.samples}")
+    box = _floats(args.box, "--box")
+    if box and (len(box) != args.dim or min(box) <= 0):
+        raise CaseError(f"--box: needs {args.dim} sizes > 0 m, got '{args.box}'")
+    samples = args.samples if args.random is not None else 1
+    rng = np.random.default_rng(args.seed)
+    results = []
+    try:
+        for _ in range(samples):
+            if args.array is not None:
+                cells = tuple([1] * (args.dim - 1) + [2])
+                s = square_array(args.array, args.cell, cells, args.dim)
+            elif args.random is not None:
+                size = box or [args.cell] * args.dim
+                s = random_packing(args.random, args.radius, size, rng)
+            elif args.structure is not None:
+                if not box:
+                    raise CaseError("--structure needs --box with the box sizes, m")
+                if not Path(args.structure).is_file():
+                    raise CaseError(f"--structure: no such file '{args.structure}'")
+                s = structure_from_csv(args.structure, box)
+            else:
+                snap = Path(args.run) / "snapshots.h5"
+                if not snap.is_file():
+                    raise CaseError(f"--run: no snapshots.h5 in '{args.run}'")
+                s = structure_from_run(snap, args.spacing, args.window)
+            results.append(effective_diffusivity(s, args.spacing).as_dict())
+    except ValueError as err:
+        raise CaseError(str(err)) from None
+    keys = ("porosity", "closed_porosity", "D_eff_over_D", "tortuosity")
+    out = {k: float(np.mean([r[k] for r in results])) for k in keys}
+    if len(results) > 1:
+        out["std"] = {k: float(np.std([r[k] for r in results], ddof=1)) for k in keys}
+    out["samples"] = results
+    for k in keys:
+        spread = f" ± {out['std'][k]:.3g}" if "std" in out else ""
+        print(f"{k:16s} {out[k]:.4g}{spread}")
+    if args.out:
+        write_json(Path(args.out), out)
+        print(f"record: {args.out}")
     return 0
 
 
@@ -200,6 +260,21 @@ def main(argv=None) -> int:
     p.add_argument("--average", type=float, default=0.15, help="averaging time of the Laplace measurement, s")
     p.add_argument("--contact-angle", help="liquid-solid factors for sessile-drop contact angles, e.g. 0.5,0.9")
     p.set_defaults(func=_cmd_calibrate)
+    p = sub.add_parser("rve", help="porosity, effective vapour diffusivity and tortuosity of a structure")
+    p.add_argument("--array", type=float, metavar="PHI", help="square (cubic) array of discs (spheres) at solid fraction PHI")
+    p.add_argument("--random", type=float, metavar="PHI", help="random packing of equal discs (spheres) at solid fraction PHI")
+    p.add_argument("--structure", metavar="FILE", help="CSV of balls with columns x,y[,z],radius in m (needs --box)")
+    p.add_argument("--run", metavar="DIR", help="final solids of a suspension run folder")
+    p.add_argument("--dim", type=int, default=2, help="2 or 3 (default 2)")
+    p.add_argument("--spacing", type=float, default=0.25e-3, help="particle spacing, m (default 0.25e-3)")
+    p.add_argument("--cell", type=float, default=10e-3, help="array cell edge / random box edge, m (default 10e-3)")
+    p.add_argument("--radius", type=float, default=1.25e-3, help="ball radius of --random, m (default 1.25e-3)")
+    p.add_argument("--box", help="box sizes, m, comma-separated (diffusion along the last)")
+    p.add_argument("--window", type=float, default=0.5, help="--run: window edge as a fraction of the solids' extent")
+    p.add_argument("--samples", type=int, default=1, help="--random: number of realisations (mean and spread)")
+    p.add_argument("--seed", type=int, default=0, help="--random: seed")
+    p.add_argument("--out", help="JSON record of the result")
+    p.set_defaults(func=_cmd_rve)
     args = parser.parse_args(argv)
     try:
         return args.func(args)

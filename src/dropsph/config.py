@@ -59,6 +59,17 @@ class Morphology(_Section):
     first_period_threshold: float = Field(0.5, gt=0, lt=1, description="the first drying period ends when the drying rate falls below this share of a liquid droplet's")
 
 
+class Crust(_Section):
+    """Suspended solids and the second drying period of the 1-D droplet model (dropsph.crust1d)."""
+
+    solid_fraction: float = Field(0.0, ge=0, lt=1, description="initial solid volume fraction of the droplet; > 0 turns the two-period model on (model = reference1d)")
+    threshold: float = Field(0.5, gt=0, lt=1, description="solid volume fraction at the surface at which the crust forms and the second period starts")
+    D_eff_over_D: float = Field(0.3, gt=0, le=1e6, description="effective vapour diffusivity of the crust over that of the gas (as dropsph rve reports it)")
+    rve: str = Field("", description="a dropsph rve JSON record; when set, its D_eff_over_D is used")
+    solid_density_kg_m3: float = Field(2000.0, gt=0, le=25000, description="density of the solids, kg/m^3")
+    solid_heat_capacity_J_kgK: float = Field(1000.0, gt=0, le=10000, description="heat capacity of the solids, J/(kg K)")
+
+
 class Initial(_Section):
     temperature_K: float = Field(313.15, gt=0, description="initial liquid temperature, K")
 
@@ -137,6 +148,7 @@ class Case(_Section):
     conduction: Conduction = Conduction()
     numerics: Numerics = Numerics()
     reference1d: Reference = Reference()
+    crust: Crust = Crust()
     run: Run = Run()
 
     @model_validator(mode="after")
@@ -157,6 +169,13 @@ class Case(_Section):
                 raise ValueError("model: a suspension runs with 'sph' only")
             if self.geometry.solid_pitch_spacings < self.geometry.solid_diameter_spacings:
                 raise ValueError("geometry.solid_pitch_spacings: must be at least geometry.solid_diameter_spacings")
+        if self.crust.solid_fraction > 0:
+            if self.model != "reference1d" or self.geometry.kind != "droplet":
+                raise ValueError("crust.solid_fraction: the two-period crust model needs model = 'reference1d' and geometry.kind = 'droplet'")
+            if self.crust.threshold <= self.crust.solid_fraction:
+                raise ValueError("crust.threshold: must exceed crust.solid_fraction")
+            if not (self.transfer.heat and self.transfer.mass):
+                raise ValueError("transfer: the two-period crust model needs heat and mass transfer on")
         if self.run.output_interval_s > self.run.t_end_s:
             raise ValueError("run.output_interval_s: must not exceed run.t_end_s")
         return self

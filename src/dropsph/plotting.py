@@ -134,3 +134,29 @@ def suspension_history_figure(runs: dict, path: Path) -> None:
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def crust_figure(runs: dict, path: Path) -> None:
+    """The two-period drying curve of crust runs (``runs[label] = history rows``): water mass and
+    temperature against time, evaporation rate against moisture (kg water per kg solid)."""
+    fig, ax = plt.subplots(1, 3, figsize=(13, 3.8))
+    for label, rows in runs.items():
+        t = _col(rows, "t_s")
+        m = _col(rows, "liquid_mass_kg")
+        line, = ax[0].plot(t, m / m[0], label=label)
+        ax[1].plot(t, _col(rows, "T_mean_K") - 273.15, color=line.get_color())
+        ax[2].plot(_col(rows, "moisture_kg_kg"), _col(rows, "evaporation_rate_kg_s"), color=line.get_color())
+        second = _col(rows, "period") == 2
+        if np.any(second):
+            k = int(np.argmax(second))
+            for a, y in ((ax[0], m[k] / m[0]), (ax[1], _col(rows, "T_mean_K")[k] - 273.15)):
+                a.plot(t[k], y, "o", color=line.get_color(), ms=4)
+    ax[0].set(xlabel="time [s]", ylabel="water mass / initial")
+    ax[1].set(xlabel="time [s]", ylabel="temperature [°C]")
+    ax[2].set(xlabel="moisture [kg water / kg solid]", ylabel="evaporation rate [kg/s]")
+    ax[2].invert_xaxis()
+    ax[0].legend(fontsize=8)
+    fig.suptitle("two-period drying (dot: crust forms)", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)

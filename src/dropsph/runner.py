@@ -1,11 +1,13 @@
 """Run a case with SPH or the 1-D reference model and write its run folder.
 
 ``run_case`` is what ``dropsph run`` calls; the same files come out of both models:
-``config.toml``, ``history.csv``, ``snapshots.h5``, ``summary.json`` and ``history.png``.
+``config.toml``, ``history.csv``, ``snapshots.h5``, ``summary.json`` and ``history.png`` (the
+two-period crust model, lumped in temperature, writes no ``snapshots.h5``).
 """
 
 from __future__ import annotations
 
+import json
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -14,7 +16,8 @@ import numpy as np
 
 from . import __version__
 from .analysis import evaporation_constant, heatup_time
-from .config import Case, to_toml
+from .config import Case, CaseError, to_toml
+from .crust1d import CrustDroplet
 from .io import RunFolder, SnapshotWriter, write_history, write_json
 from .reference1d import quasi_steady
 from .scenarios import build_reference, build_sph, liquid_properties, transfer_law
@@ -137,6 +140,47 @@ def run_reference(case: Case, folder: Path) -> tuple[list[dict], dict]:
     return rows, {"cells": case.reference1d.cells}
 
 
+def crust_ratio(case: Case) -> float:
+    """``D_eff/D`` of the crust: from the ``crust.rve`` record when given, else ``crust.D_eff_over_D``."""
+    if not case.crust.rve:
+        return case.crust.D_eff_over_D
+    path = Path(case.crust.rve)
+    try:
+        ratio = float(json.loads(path.read_text())["D_eff_over_D"])
+    except FileNotFoundError:
+        raise CaseError(f"crust.rve: no such file '{path}'") from None
+    except (json.JSONDecodeError, KeyError, TypeError, ValueError):
+        raise CaseError(f"crust.rve: '{path}' is not a dropsph rve record (needs a number D_eff_over_D)") from None
+    if not ratio > 0:
+        raise CaseError(f"crust.rve: D_eff_over_D in '{path}' must be > 0 (no path through the crust), got {ratio}")
+    return ratio
+
+
+def run_crust(case: Case, folder: Path) -> tuple[list[dict], dict]:
+    """The two-period 1-D droplet (dropsph.crust1d) of the case."""
+    c = case.crust
+    ratio = crust_ratio(case)
+    model = CrustDroplet(liquid_properties(case), transfer_law(case), case.geometry.radius_m, case.initial.temperature_K,
+                         c.solid_fraction, c.threshold, ratio, c.solid_density_kg_m3, c.solid_heat_capacity_J_kgK)
+    times = output_times(case)
+    res = model.run(times[-1], n_out=len(times) - 1)
+    rows = []
+    for k in range(res.t.size):
+        T = res.T[k]  # lumped: one temperature for core and crust
+        rows.append({"t_s": res.t[k], "liquid_mass_kg": res.water_mass[k], "equivalent_radius_m": res.radius[k],
+                     "T_min_K": T, "T_mean_K": T, "T_max_K": T, "T_surface_K": T,
+                     "evaporation_rate_kg_s": res.rate[k], "evaporated_mass_kg": res.water_mass[0] - res.water_mass[k],
+                     "core_radius_m": res.core_radius[k], "moisture_kg_kg": res.moisture[k],
+                     "period": 2 if res.t[k] >= res.crust_time else 1})
+    first = res.rate[res.t < res.crust_time] if np.isfinite(res.crust_time) else res.rate
+    summary = {"case": case.name, "model": "reference1d-crust", "t_end_s": float(res.t[-1]),
+               "crust_time_s": res.crust_time, "drying_time_s": res.drying_time, "D_eff_over_D": ratio,
+               "biot_number": res.biot, "max_first_period_rate_kg_s": float(np.max(first)),
+               "final_rate_kg_s": float(res.rate[-1]), "final_T_K": float(res.T[-1]),
+               "final_moisture_kg_kg": float(res.moisture[-1])}
+    return rows, summary
+
+
 def summarise(case: Case, rows: list[dict]) -> dict:
     """Headline numbers of a run's history (see the README's output contract)."""
     t = np.array([r["t_s"] for r in rows])
@@ -168,19 +212,26 @@ def run_case(case: Case, out: str | Path, progress: bool = False, figures: bool 
     with RunFolder(out) as tmp:
         (tmp / "config.toml").write_text(to_toml(case))
         suspension = case.geometry.kind == "suspension"
+        crust = case.crust.solid_fraction > 0
         if suspension:
             rows, summary = run_suspension(case, tmp, progress)
+        elif crust:
+            rows, summary = run_crust(case, tmp)
         elif case.model == "sph":
             rows, info = run_sph(case, tmp, progress)
         else:
             rows, info = run_reference(case, tmp)
         write_history(tmp / "history.csv", rows)
-        if not suspension:
+        if not (suspension or crust):
             summary = summarise(case, rows)
             summary.update(info)
         summary["wall_s"] = time.perf_counter() - start
         write_json(tmp / "summary.json", summary)
-        if figures and suspension:
+        if figures and crust:
+            from .plotting import crust_figure
+
+            crust_figure({case.name: rows}, tmp / "history.png")
+        elif figures and suspension:
             from .plotting import suspension_history_figure, suspension_snapshots_figure
 
             suspension_history_figure({case.name: rows}, tmp / "history.png")
