@@ -1,0 +1,68 @@
+import numpy as np
+import pytest
+
+from dropsph.lattice import box
+from dropsph.neighbours import Boundaries
+from dropsph.particles import Phase
+from dropsph.porous import FIXED_GAS, VapourDrying
+from dropsph.rve import reservoir_offset
+
+L0 = 0.25e-3
+
+
+def channel(width=4, liquid=40, gap=4, top=3, rho=2.0, T=293.15):
+    x = box((0, 0), (width * L0, (liquid + gap + top) * L0), L0)
+    y = x[:, 1]
+    ph = np.where(y < liquid * L0, Phase.LIQUID, np.where(y < (liquid + gap) * L0, Phase.GAS, FIXED_GAS))
+    return VapourDrying(x, ph, L0, T, 0.0, rho, Boundaries(periodic=((0, 0.0, width * L0),)))
+
+
+def test_receding_front_in_a_channel_follows_the_quasi_steady_stefan_solution():
+    s = channel()
+    b0 = s.balance()
+    t, depth = [], []
+    while s.t < 30.0:
+        s.step()
+        if s.steps % 1000 == 0:
+            t.append(s.t)
+            depth.append((b0.liquid - s.balance().liquid) / (2.0 * 4 * L0))  # front depth from the water lost
+    b = s.balance()
+    assert abs(b.total - b0.total) < 1e-10 * b0.total  # liquid + vapour + vapour that left
+    t, depth = np.array(t), np.array(depth)
+    assert depth[-1] > 8 * L0
+    # layers empty one after another, from the top
+    y = np.round(s.x[:, 1] / L0 - 0.5).astype(int)
+    layers = np.unique(y[np.isfinite(s.converted_at)])[::-1]
+    t_n = np.array([np.nanmax(s.converted_at[y == k]) for k in layers])
+    assert np.all(np.diff(t_n) > 0) and layers[0] == 39
+    # quasi-steady diffusion through the gas above the front: (L' + d)^2 - L'^2 = 2 D drho t / rho',
+    # L' = gap + 2 delta (reservoir faces) - l0/2 (a draining layer holds saturation at its particles'
+    # centres), rho' = rho_l - (rho_sat + rho_inf)/2 (the vapour the growing gap stores)
+    Lp = (4 + 2 * reservoir_offset(2) - 0.5) * L0
+    rs = s.p_sat * s.c
+    theory = 2 * s.D * rs / (2.0 - 0.5 * rs)
+    ratio = ((Lp + depth) ** 2 - Lp**2) / t / theory
+    assert np.max(np.abs(ratio - 1.0)) < 0.05
+    # the front depth^2 grows linearly in time
+    fit = np.polyfit(t, (Lp + depth) ** 2, 1)
+    assert np.max(np.abs((Lp + depth) ** 2 - np.polyval(fit, t))) < 0.01 * (Lp + depth[-1]) ** 2
+
+
+def test_conversion_to_gas_conserves_water():
+    s = channel(liquid=3, gap=3, rho=0.05)
+    b0 = s.balance()
+    while np.any(s.phase == Phase.LIQUID) and s.steps < 200000:
+        s.step()
+    assert not np.any(s.phase == Phase.LIQUID)
+    b = s.balance()
+    assert b.liquid == 0.0 and b.left > 0.0
+    assert abs(b.total - b0.total) < 1e-10 * b0.total
+    assert np.all(s.p[s.phase == Phase.GAS] <= s.p_sat * (1 + 1e-12))
+
+
+def test_bad_input():
+    x = box((0, 0), (4 * L0, 4 * L0), L0)
+    with pytest.raises(ValueError, match="saturation pressure"):
+        VapourDrying(x, Phase.GAS, L0, 293.15, 1e5, 2.0)
+    with pytest.raises(ValueError, match="phases"):
+        VapourDrying(x, 7, L0, 293.15, 0.0, 2.0)
