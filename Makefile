@@ -29,6 +29,7 @@ bench: $(STAMP)
 	$(PY) benchmarks/convergence.py
 	$(PY) benchmarks/suspension_1s.py
 	$(PY) benchmarks/rve.py
+	$(PY) benchmarks/porous_layer.py
 
 clean:
 	rm -rf $(VENV) runs results .pytest_cache

@@ -66,3 +66,42 @@ def test_bad_input():
         VapourDrying(x, Phase.GAS, L0, 293.15, 1e5, 2.0)
     with pytest.raises(ValueError, match="phases"):
         VapourDrying(x, 7, L0, 293.15, 0.0, 2.0)
+
+
+SMALL = ("--set", "porous.width_spacings=16", "--set", "porous.depth_spacings=12", "--set", "porous.gas_spacings=4",
+         "--set", "porous.radii_spacings=[1.0,1.5]", "--set", "porous.pitch_large_spacings=5.0",
+         "--set", "porous.pitch_small_spacings=3.5", "--set", "run.t_end_s=5", "--set", "run.output_interval_s=0.5")
+
+
+def test_porous_layer_run_writes_its_numbers(run_cli, tmp_path):
+    import json
+
+    from dropsph.io import read_history
+
+    out = tmp_path / "run"
+    r = run_cli("run", "porous-layer", "--out", str(out), "--quiet", *SMALL)
+    assert r.returncode == 0, r.stderr
+    s = json.loads((out / "summary.json").read_text())
+    for key in ("drying_rate_early_kg_s", "drying_rate_late_kg_s", "front_depth_large_pores_m",
+                "front_depth_small_pores_m"):
+        assert np.isfinite(s[key]) and s[key] > 0
+    assert s["water_balance_error"] < 1e-10
+    assert s["drying_rate_late_kg_s"] < s["drying_rate_early_kg_s"]
+    h = read_history(out / "history.csv")
+    assert np.all(np.diff(h["liquid_mass_kg"]) < 0) and np.all(np.diff(h["gas_particles"]) >= 0)
+    assert np.max(np.abs(h["water_balance_error"])) < 1e-10
+    assert (out / "snapshots.png").exists() and (out / "history.png").exists()
+
+
+@pytest.mark.parametrize("override, message", [
+    ("porous.pitch_small_spacings=3.0", "porous.pitch_small_spacings"),
+    ("porous.radii_spacings=[]", "porous.radii_spacings"),
+    ("initial.temperature_K=380", "initial.temperature_K"),
+    ("model='reference1d'", "model"),
+])
+def test_porous_layer_bad_input(run_cli, tmp_path, override, message):
+    out = tmp_path / "run"
+    r = run_cli("run", "porous-layer", "--out", str(out), "--quiet", "--set", override)
+    assert r.returncode == 2
+    assert message in r.stderr and len(r.stderr.strip().splitlines()) == 1
+    assert not out.exists()

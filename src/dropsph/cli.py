@@ -44,6 +44,10 @@ def _cmd_run(args) -> int:
     if case.geometry.kind == "suspension":
         print(f"snapshots:  {res.folder / 'snapshots.png'}")
         keys = MORPHOLOGY_KEYS + ("wall_s",)
+    elif case.geometry.kind == "porous-layer":
+        print(f"snapshots:  {res.folder / 'snapshots.png'}")
+        keys = ("drying_rate_early_kg_s", "drying_rate_late_kg_s", "front_depth_large_pores_m",
+                "front_depth_small_pores_m", "water_balance_error", "steps", "wall_s")
     elif case.crust.solid_fraction > 0:
         keys = ("crust_time_s", "drying_time_s", "D_eff_over_D", "biot_number", "final_T_K", "wall_s")
     for key in keys:

@@ -20,7 +20,7 @@ class _Section(BaseModel):
 class Geometry(_Section):
     """What is simulated: a droplet (sphere), a flat basin (semi-infinite slab) or a 2-D suspension droplet."""
 
-    kind: Literal["droplet", "basin", "suspension"] = Field("droplet", description="droplet (sphere), basin (flat slab) or suspension (2-D droplet of liquid and rigid solids, moving particles)")
+    kind: Literal["droplet", "basin", "suspension", "porous-layer"] = Field("droplet", description="droplet (sphere), basin (flat slab), suspension (2-D droplet of liquid and rigid solids, moving particles) or porous-layer (2-D diffusion-limited drying of a liquid-filled porous layer, paper Figure 4)")
     radius_m: float = Field(0.7e-3, gt=0, lt=0.1, description="initial droplet radius, m")
     particles_per_radius: float = Field(10.0, ge=3, le=80, description="droplet resolution, spacings per radius")
     symmetry: Literal["octant", "full"] = Field("octant", description="octant with three mirror planes, or the full sphere")
@@ -68,6 +68,18 @@ class Crust(_Section):
     rve: str = Field("", description="a dropsph rve JSON record; when set, its D_eff_over_D is used")
     solid_density_kg_m3: float = Field(2000.0, gt=0, le=25000, description="density of the solids, kg/m^3")
     solid_heat_capacity_J_kgK: float = Field(1000.0, gt=0, le=10000, description="heat capacity of the solids, J/(kg K)")
+
+
+class Porous(_Section):
+    """The porous layer of the paper's Figure 4 (geometry.kind = "porous-layer"; dropsph.porous)."""
+
+    width_spacings: int = Field(48, ge=8, le=400, description="width of the layer, spacings (left half large pores, right half small)")
+    depth_spacings: int = Field(32, ge=4, le=400, description="depth of the porous layer, spacings")
+    gas_spacings: int = Field(8, ge=1, le=200, description="gas above the layer up to the fixed-vapour-pressure layer, spacings")
+    radii_spacings: list[float] = Field([2.0, 3.0], min_length=1, max_length=8, description="solid disc radii, spacings, alternating in a checkerboard")
+    pitch_large_spacings: float = Field(10.0, gt=0, le=100, description="distance between disc centres on the large-pore side, spacings")
+    pitch_small_spacings: float = Field(6.0, gt=0, le=100, description="distance between disc centres on the small-pore side, spacings")
+    speedup: float = Field(500.0, ge=1, le=1e5, description="drying-rate scaling: the liquid's water density is water's divided by this (paper: 'scaled again')")
 
 
 class Initial(_Section):
@@ -149,6 +161,7 @@ class Case(_Section):
     numerics: Numerics = Numerics()
     reference1d: Reference = Reference()
     crust: Crust = Crust()
+    porous: Porous = Porous()
     run: Run = Run()
 
     @model_validator(mode="after")
@@ -169,6 +182,17 @@ class Case(_Section):
                 raise ValueError("model: a suspension runs with 'sph' only")
             if self.geometry.solid_pitch_spacings < self.geometry.solid_diameter_spacings:
                 raise ValueError("geometry.solid_pitch_spacings: must be at least geometry.solid_diameter_spacings")
+        if self.geometry.kind == "porous-layer":
+            po = self.porous
+            if self.model != "sph":
+                raise ValueError("model: a porous layer runs with 'sph' only")
+            if min(po.radii_spacings) <= 0:
+                raise ValueError("porous.radii_spacings: radii must be > 0")
+            for key in ("pitch_large_spacings", "pitch_small_spacings"):
+                if 2 * max(po.radii_spacings) > getattr(po, key):
+                    raise ValueError(f"porous.{key}: below the largest disc diameter (discs would overlap)")
+            if not 274.0 <= self.initial.temperature_K <= 370.0:
+                raise ValueError("initial.temperature_K: a porous layer dries isothermally at 274-370 K")
         if self.crust.solid_fraction > 0:
             if self.model != "reference1d" or self.geometry.kind != "droplet":
                 raise ValueError("crust.solid_fraction: the two-period crust model needs model = 'reference1d' and geometry.kind = 'droplet'")

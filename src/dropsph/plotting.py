@@ -160,3 +160,44 @@ def crust_figure(runs: dict, path: Path) -> None:
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
+
+
+def porous_history_figure(rows: list[dict], path: Path) -> None:
+    """Porous-layer drying: liquid mass, drying rate and the two halves' front depths against time."""
+    t = _col(rows, "t_s")
+    fig, ax = plt.subplots(1, 3, figsize=(13, 3.8))
+    m = _col(rows, "liquid_mass_kg")
+    ax[0].plot(t, m / m[0])
+    ax[0].set(xlabel="time [s]", ylabel="liquid mass / initial")
+    ax[1].plot(t[1:], _col(rows, "drying_rate_kg_s")[1:])
+    ax[1].set(xlabel="time [s]", ylabel="drying rate [kg/(s m)]")
+    ax[2].plot(t, 1e3 * _col(rows, "front_depth_large_pores_m"), label="large pores")
+    ax[2].plot(t, 1e3 * _col(rows, "front_depth_small_pores_m"), label="small pores")
+    ax[2].set(xlabel="time [s]", ylabel="front depth [mm]")
+    ax[2].legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def porous_snapshots_figure(snapshots: Path, path: Path, columns: int = 5) -> None:
+    """Snapshots of a porous-layer run like the paper's Figure 4: solids red, liquid blue, gas
+    small and coloured by its vapour pressure."""
+    snaps = read_snapshots(Path(snapshots))
+    pick = np.unique(np.linspace(0, len(snaps) - 1, min(columns, len(snaps))).round().astype(int))
+    vmax = max(float(np.max(s["vapour_pressure"])) for _, s in snaps)
+    fig, ax = plt.subplots(1, len(pick), figsize=(3.2 * len(pick), 3.4), squeeze=False)
+    for a, k in zip(ax[0], pick):
+        t, s = snaps[k]
+        x, ph = s["x"], s["phase"]
+        gas = (ph == 2) | (ph == 4)
+        a.scatter(x[ph == 1, 0], x[ph == 1, 1], s=3, c="tab:red", linewidths=0)
+        a.scatter(x[ph == 0, 0], x[ph == 0, 1], s=3, c="tab:blue", linewidths=0)
+        sc = a.scatter(x[gas, 0], x[gas, 1], s=0.8, c=s["vapour_pressure"][gas], cmap="viridis", vmin=0, vmax=vmax,
+                       linewidths=0)
+        a.set_aspect("equal")
+        a.set_axis_off()
+        a.set_title(f"{t:.0f} s", fontsize=9)
+    fig.colorbar(sc, ax=ax[0].tolist(), shrink=0.8, label="vapour pressure [Pa]")
+    fig.savefig(path, dpi=120)
+    plt.close(fig)

@@ -31,6 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .kernels import smoothing_length
+from .lattice import box
 from .neighbours import Boundaries, build_pairs
 from .operators import diffusion_rate, lattice_laplacian_factor
 from .particles import Phase
@@ -128,3 +129,112 @@ class VapourDrying:
             self.m[empty] = 0.0
             self.converted_at[empty] = self.t
         return dt
+
+
+@dataclass
+class PorousLayer:
+    """Figure 4's layer: ``x`` (N, 2) m, ``phase``, ``side`` (N,) 0 = large pores (left half), 1 =
+    small pores (right half), -1 outside the porous region; ``depth`` of the porous region and
+    ``width`` m; ``top`` m, the porous region's upper face (y = depth)."""
+
+    x: np.ndarray
+    phase: np.ndarray
+    side: np.ndarray
+    width: float
+    depth: float
+
+
+def porous_layer(spacing: float, width_spacings: int = 48, depth_spacings: int = 32, gas_spacings: int = 8,
+                 radii_spacings=(2.0, 3.0), pitch_large_spacings: float = 10.0, pitch_small_spacings: float = 6.0,
+                 wall_spacings: int = 3) -> PorousLayer:
+    """The porous layer of the paper's Figure 4 on a lattice of ``spacing`` [m]: fixed solid discs
+    (radii cycling through ``radii_spacings`` in a checkerboard) on square lattices of two pitches,
+    larger pores on the left half, liquid in every pore, solid walls of ``wall_spacings`` layers at
+    the bottom, left and right, gas above the layer and three layers of fixed gas at the top."""
+    l0 = spacing
+    W, H, G, wl = width_spacings * l0, depth_spacings * l0, gas_spacings * l0, wall_spacings * l0
+    x = box((-wl, -wl), (W + wl, H + G + 3 * l0), l0)
+    px, py = x[:, 0], x[:, 1]
+    phase = np.full(len(x), Phase.LIQUID, np.int64)
+    side = np.where(px < 0.5 * W, 0, 1)
+    porous = (px > 0) & (px < W) & (py > 0) & (py < H)
+    for s, pitch in ((0, pitch_large_spacings * l0), (1, pitch_small_spacings * l0)):
+        x0 = 0.0 if s == 0 else 0.5 * W
+        nx = int(np.floor(0.5 * W / pitch))
+        ny = int(np.floor(H / pitch))
+        off_x = x0 + 0.5 * (0.5 * W - nx * pitch) + 0.5 * pitch
+        off_y = 0.5 * (H - ny * pitch) + 0.5 * pitch
+        for a in range(nx):
+            for b in range(ny):
+                c = np.array([off_x + a * pitch, off_y + b * pitch])
+                r = radii_spacings[(a + b) % len(radii_spacings)] * l0
+                phase[(np.sum((x - c) ** 2, axis=1) <= r * r) & porous] = Phase.SOLID
+    phase[(py < 0) | (px < 0) | (px > W)] = Phase.SOLID  # walls
+    phase[(py > H) & (px > 0) & (px < W)] = Phase.GAS
+    phase[(py > H + G) & (px > 0) & (px < W)] = FIXED_GAS
+    side = np.where(porous, side, -1)
+    return PorousLayer(x, phase, side, float(W), float(H))
+
+
+def front_depths(drying: VapourDrying, layer: PorousLayer, initial_liquid: np.ndarray, liquid_density: float):
+    """Mean depth [m] of the emptied pore space of each half, ``(emptied pore area) / (pore area)
+    * depth``: 0 while full, the layer's depth when empty; (large-pore side, small-pore side)."""
+    out = []
+    for s in (0, 1):
+        pores = initial_liquid & (layer.side == s)
+        full = pores.sum() * liquid_density * drying.vol
+        left = drying.m[pores & (drying.phase == Phase.LIQUID)].sum()
+        out.append(float((full - left) / full * layer.depth))
+    return tuple(out)
+
+
+def run_porous_layer(layer: PorousLayer, T: float, p_inf: float, liquid_density: float, t_end: float,
+                     output_interval: float, on_output=None) -> tuple[list[dict], VapourDrying]:
+    """Dry ``layer`` for ``t_end`` [s]; one history row per ``output_interval`` [s] (``t_s``,
+    water masses, drying rate, front depths); ``on_output(drying, row)`` after each row."""
+    d = VapourDrying(layer.x, layer.phase, layer.width / round(layer.width / (layer.x[1, 1] - layer.x[0, 1])),
+                     T, p_inf, liquid_density)
+    initial_liquid = d.phase == Phase.LIQUID
+    b0 = d.balance()
+    rows: list[dict] = []
+
+    def record():
+        b = d.balance()
+        large, small = front_depths(d, layer, initial_liquid, liquid_density)
+        row = {"t_s": d.t, "liquid_mass_kg": b.liquid, "vapour_mass_kg": b.vapour, "vapour_left_kg": b.left,
+               "water_total_kg": b.total, "water_balance_error": (b.total - b0.total) / b0.total,
+               "evaporated_mass_kg": b0.liquid - b.liquid,
+               "front_depth_large_pores_m": large, "front_depth_small_pores_m": small,
+               "gas_particles": int(np.sum(d.phase == Phase.GAS))}
+        if rows:
+            row["drying_rate_kg_s"] = (rows[-1]["liquid_mass_kg"] - b.liquid) / (d.t - rows[-1]["t_s"])
+        else:
+            row["drying_rate_kg_s"] = float("nan")
+        rows.append(row)
+        if on_output is not None:
+            on_output(d, row)
+
+    record()
+    n_out = int(np.floor(t_end / output_interval + 1e-9))
+    for k in range(1, n_out + 1):
+        target = k * output_interval
+        while d.t < target - 1e-12:
+            d.step(target - d.t)
+        record()
+    return rows, d
+
+
+def summarise_porous(rows: list[dict]) -> dict:
+    """Early and late drying rates (means over the first and last fifth of the run), final front
+    depths of both sides and the largest water-balance error."""
+    t = np.array([r["t_s"] for r in rows])
+    rate = np.array([r["drying_rate_kg_s"] for r in rows])
+    n = len(rows)
+    k = max(1, n // 5)
+    early = float(np.nanmean(rate[1:1 + k])) if n > 1 else float("nan")
+    late = float(np.nanmean(rate[-k:])) if n > 1 else float("nan")
+    return {"t_end_s": float(t[-1]), "drying_rate_early_kg_s": early, "drying_rate_late_kg_s": late,
+            "front_depth_large_pores_m": rows[-1]["front_depth_large_pores_m"],
+            "front_depth_small_pores_m": rows[-1]["front_depth_small_pores_m"],
+            "water_balance_error": float(max(abs(r["water_balance_error"]) for r in rows)),
+            "evaporated_mass_kg": rows[-1]["evaporated_mass_kg"]}

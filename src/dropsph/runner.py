@@ -140,6 +140,38 @@ def run_reference(case: Case, folder: Path) -> tuple[list[dict], dict]:
     return rows, {"cells": case.reference1d.cells}
 
 
+def run_porous(case: Case, folder: Path) -> tuple[list[dict], dict]:
+    """The porous layer of the paper's Figure 4 (:mod:`dropsph.porous`), isothermal at the initial
+    temperature; the fixed gas holds ``gas.relative_humidity`` times the saturation pressure."""
+    from .porous import porous_layer, run_porous_layer, summarise_porous
+    from .properties import saturation_pressure_iapws, water_liquid
+
+    po, T = case.porous, case.initial.temperature_K
+    layer = porous_layer(case.geometry.spacing_m, po.width_spacings, po.depth_spacings, po.gas_spacings,
+                         tuple(po.radii_spacings), po.pitch_large_spacings, po.pitch_small_spacings)
+    p_inf = case.gas.relative_humidity * float(saturation_pressure_iapws(T))
+    rho_l = water_liquid(T, case.gas.pressure_Pa).density / po.speedup
+    snaps = SnapshotWriter(folder / "snapshots.h5", to_toml(case), __version__)
+    count = [0]
+
+    def on_output(d, row):
+        if count[0] % case.run.snapshot_every == 0:
+            snaps.write(d.t, {"x": d.x, "phase": d.phase, "vapour_pressure": d.p, "m": d.m})
+        count[0] += 1
+
+    try:
+        rows, d = run_porous_layer(layer, T, p_inf, rho_l, case.run.t_end_s, case.run.output_interval_s, on_output)
+    finally:
+        snaps.close()
+    summary = {"case": case.name, "model": "sph-porous-layer", **summarise_porous(rows), "steps": d.steps,
+               "particles": int(len(layer.x)), "liquid_density_kg_m3": rho_l, "p_inf_Pa": p_inf, "p_sat_Pa": d.p_sat,
+               "vapour_diffusivity_m2_s": d.D}
+    for name, side in (("large", 0), ("small", 1)):
+        m = layer.side == side
+        summary[f"porosity_{name}_pores"] = float(np.mean(layer.phase[m] == 0))
+    return rows, summary
+
+
 def crust_ratio(case: Case) -> float:
     """``D_eff/D`` of the crust: from the ``crust.rve`` record when given, else ``crust.D_eff_over_D``."""
     if not case.crust.rve:
@@ -213,8 +245,11 @@ def run_case(case: Case, out: str | Path, progress: bool = False, figures: bool 
         (tmp / "config.toml").write_text(to_toml(case))
         suspension = case.geometry.kind == "suspension"
         crust = case.crust.solid_fraction > 0
+        porous = case.geometry.kind == "porous-layer"
         if suspension:
             rows, summary = run_suspension(case, tmp, progress)
+        elif porous:
+            rows, summary = run_porous(case, tmp)
         elif crust:
             rows, summary = run_crust(case, tmp)
         elif case.model == "sph":
@@ -222,12 +257,17 @@ def run_case(case: Case, out: str | Path, progress: bool = False, figures: bool 
         else:
             rows, info = run_reference(case, tmp)
         write_history(tmp / "history.csv", rows)
-        if not (suspension or crust):
+        if not (suspension or crust or porous):
             summary = summarise(case, rows)
             summary.update(info)
         summary["wall_s"] = time.perf_counter() - start
         write_json(tmp / "summary.json", summary)
-        if figures and crust:
+        if figures and porous:
+            from .plotting import porous_history_figure, porous_snapshots_figure
+
+            porous_history_figure(rows, tmp / "history.png")
+            porous_snapshots_figure(tmp / "snapshots.h5", tmp / "snapshots.png")
+        elif figures and crust:
             from .plotting import crust_figure
 
             crust_figure({case.name: rows}, tmp / "history.png")
