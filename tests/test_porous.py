@@ -105,3 +105,22 @@ def test_porous_layer_bad_input(run_cli, tmp_path, override, message):
     assert r.returncode == 2
     assert message in r.stderr and len(r.stderr.strip().splitlines()) == 1
     assert not out.exists()
+
+
+def test_gas_moved_with_wcsph_stays_at_rest_and_dries_the_same():
+    from dropsph.porous import porous_layer
+
+    layer = porous_layer(L0, width_spacings=12, depth_spacings=8, gas_spacings=3, radii_spacings=(1.0, 1.5),
+                         pitch_large_spacings=5.0, pitch_small_spacings=3.5)
+    runs = []
+    for move in (False, True):
+        d = VapourDrying(layer.x, layer.phase, L0, 293.15, 0.0, 0.05, move_gas=move)
+        while d.t < 0.5:
+            d.step()
+        runs.append(d)
+    fixed, moving = runs
+    assert np.sum(moving.phase == Phase.GAS) > np.sum(layer.phase == Phase.GAS)  # liquid has turned into gas
+    g = moving.gas_flow
+    assert g.steps == moving.steps and np.max(np.abs(g.v)) < 1e-12 * g.c
+    assert np.array_equal(moving.x, layer.x)
+    assert np.allclose(moving.m, fixed.m, rtol=1e-12, atol=0) and np.allclose(moving.p, fixed.p, rtol=1e-12, atol=1e-9)

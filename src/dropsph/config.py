@@ -80,6 +80,7 @@ class Porous(_Section):
     pitch_large_spacings: float = Field(10.0, gt=0, le=100, description="distance between disc centres on the large-pore side, spacings")
     pitch_small_spacings: float = Field(6.0, gt=0, le=100, description="distance between disc centres on the small-pore side, spacings")
     speedup: float = Field(500.0, ge=1, le=1e5, description="drying-rate scaling: the liquid's water density is water's divided by this (paper: 'scaled again')")
+    move_gas: bool = Field(False, description="move the gas particles with weakly compressible SPH (liquid and solids as boundaries); converted in place they stay at rest, so off by default")
 
 
 class Initial(_Section):

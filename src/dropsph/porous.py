@@ -19,8 +19,10 @@ scaling (its Figure 4 "was scaled again") is the ``liquid_density`` given to the
 (kg m^-dim; water's 998 is unscaled): a smaller value empties a particle faster.
 
 Gas particles converted in place keep the lattice and the gas density uniform, which is a rest
-state of the weakly compressible gas (:mod:`dropsph.physics.wcsph`, tested), so they are not moved
-here.  Time stepping is explicit: ``dt <= 0.1 h^2 / D`` and no liquid particle may lose more
+state of the weakly compressible gas (:mod:`dropsph.physics.wcsph`); ``move_gas = True`` moves
+them with it (liquid, solids and fixed gas as Adami boundaries; sound speed ``gas_sound_speed``,
+viscosity ``0.1 c_s h``) and rebuilds the pairs when they move (tested: they stay at rest and the
+drying is the same).  Time stepping is explicit: ``dt <= 0.1 h^2 / D`` and no liquid particle may lose more
 than its water in one step.  SI units; 2-D quantities per unit depth.
 """
 
@@ -35,7 +37,8 @@ from .lattice import box
 from .neighbours import Boundaries, build_pairs
 from .operators import diffusion_rate, lattice_laplacian_factor
 from .particles import Phase
-from .properties import MW_WATER, R_GAS, saturation_pressure_iapws, vapour_diffusivity
+from .physics.wcsph import GasSolver
+from .properties import MW_AIR, MW_WATER, R_GAS, saturation_pressure_iapws, vapour_diffusivity
 
 FIXED_GAS = 4  # phase code of gas particles held at the far-field vapour pressure
 
@@ -64,7 +67,8 @@ class VapourDrying:
     """
 
     def __init__(self, x, phase, spacing: float, T: float, p_inf: float, liquid_density: float,
-                 boundaries: Boundaries = Boundaries(), pressure: float = 101325.0, cutoff_spacings: float = 3.1):
+                 boundaries: Boundaries = Boundaries(), pressure: float = 101325.0, cutoff_spacings: float = 3.1,
+                 move_gas: bool = False, gas_sound_speed: float = 0.05):
         self.x = np.asarray(x, float)
         n, dim = self.x.shape
         self.phase = np.broadcast_to(np.asarray(phase, np.int64), (n,)).copy()
@@ -93,6 +97,14 @@ class VapourDrying:
         self.t, self.steps = 0.0, 0
         self.dt_max = 0.1 * self.h**2 / self.D
         self.converted_at = np.full(n, np.nan)
+        self.boundaries = boundaries
+        self.gas_flow = None
+        if move_gas:
+            # the gas density of its total pressure; viscosity 0.1 c_s h (the role of an artificial viscosity)
+            rho_g = pressure * MW_AIR / (R_GAS * self.T)
+            self.gas_flow = GasSolver(self.x, rho_g * self.vol, self.phase == Phase.GAS, spacing, rho_g,
+                                      gas_sound_speed, 0.1 * gas_sound_speed * self.h * rho_g,
+                                      boundaries=boundaries, cutoff_spacings=cutoff_spacings)
 
     def rates(self) -> np.ndarray:
         """``dp_i/dt`` [Pa/s] of eq 16 for every particle (liquid at saturation, solids none)."""
@@ -112,6 +124,8 @@ class VapourDrying:
         liquid = self.phase == Phase.LIQUID
         dm = self.vol * self.c * rate  # kg/s; negative on evaporating liquid
         dt = self.dt_max if dt is None else min(dt, self.dt_max)
+        if self.gas_flow is not None:
+            dt = min(dt, self.gas_flow.stable_dt())
         losing = liquid & (dm < 0)
         if np.any(losing):
             dt = min(dt, float(np.min(self.m[losing] / -dm[losing])))
@@ -128,20 +142,30 @@ class VapourDrying:
             self.p[empty] = self.m[empty] / (self.vol * self.c)
             self.m[empty] = 0.0
             self.converted_at[empty] = self.t
+        if self.gas_flow is not None:
+            g = self.gas_flow
+            if np.any(empty):  # new gas at the gas's reference density, at rest
+                g.rho[empty], g.v[empty] = g.rho0, 0.0
+            g.gas = self.phase == Phase.GAS
+            g.step(dt)
+            if not np.array_equal(g.x, self.x):
+                self.x = g.x.copy()
+                self.pairs = build_pairs(self.x, self.h, self.boundaries)
         return dt
 
 
 @dataclass
 class PorousLayer:
     """Figure 4's layer: ``x`` (N, 2) m, ``phase``, ``side`` (N,) 0 = large pores (left half), 1 =
-    small pores (right half), -1 outside the porous region; ``depth`` of the porous region and
-    ``width`` m; ``top`` m, the porous region's upper face (y = depth)."""
+    small pores (right half), -1 outside the porous region; ``width`` and ``depth`` of the porous
+    region (its upper face at y = depth) and the lattice ``spacing``, m."""
 
     x: np.ndarray
     phase: np.ndarray
     side: np.ndarray
     width: float
     depth: float
+    spacing: float
 
 
 def porous_layer(spacing: float, width_spacings: int = 48, depth_spacings: int = 32, gas_spacings: int = 8,
@@ -173,7 +197,7 @@ def porous_layer(spacing: float, width_spacings: int = 48, depth_spacings: int =
     phase[(py > H) & (px > 0) & (px < W)] = Phase.GAS
     phase[(py > H + G) & (px > 0) & (px < W)] = FIXED_GAS
     side = np.where(porous, side, -1)
-    return PorousLayer(x, phase, side, float(W), float(H))
+    return PorousLayer(x, phase, side, float(W), float(H), float(l0))
 
 
 def front_depths(drying: VapourDrying, layer: PorousLayer, initial_liquid: np.ndarray, liquid_density: float):
@@ -189,11 +213,10 @@ def front_depths(drying: VapourDrying, layer: PorousLayer, initial_liquid: np.nd
 
 
 def run_porous_layer(layer: PorousLayer, T: float, p_inf: float, liquid_density: float, t_end: float,
-                     output_interval: float, on_output=None) -> tuple[list[dict], VapourDrying]:
+                     output_interval: float, on_output=None, move_gas: bool = False) -> tuple[list[dict], VapourDrying]:
     """Dry ``layer`` for ``t_end`` [s]; one history row per ``output_interval`` [s] (``t_s``,
     water masses, drying rate, front depths); ``on_output(drying, row)`` after each row."""
-    d = VapourDrying(layer.x, layer.phase, layer.width / round(layer.width / (layer.x[1, 1] - layer.x[0, 1])),
-                     T, p_inf, liquid_density)
+    d = VapourDrying(layer.x, layer.phase, layer.spacing, T, p_inf, liquid_density, move_gas=move_gas)
     initial_liquid = d.phase == Phase.LIQUID
     b0 = d.balance()
     rows: list[dict] = []

@@ -160,7 +160,8 @@ def run_porous(case: Case, folder: Path) -> tuple[list[dict], dict]:
         count[0] += 1
 
     try:
-        rows, d = run_porous_layer(layer, T, p_inf, rho_l, case.run.t_end_s, case.run.output_interval_s, on_output)
+        rows, d = run_porous_layer(layer, T, p_inf, rho_l, case.run.t_end_s, case.run.output_interval_s, on_output,
+                                   move_gas=po.move_gas)
     finally:
         snaps.close()
     summary = {"case": case.name, "model": "sph-porous-layer", **summarise_porous(rows), "steps": d.steps,
