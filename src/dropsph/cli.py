@@ -1,4 +1,4 @@
-"""Command-line interface: ``dropsph cases | run | validate | figure | compare | calibrate | rve``; a thin
+"""Command-line interface: ``dropsph cases | run | validate | figure | compare | calibrate | rve | movie``; a thin
 layer on the Python API."""
 
 from __future__ import annotations
@@ -196,6 +196,23 @@ def _cmd_rve(args) -> int:
     return 0
 
 
+def _cmd_movie(args) -> int:
+    from .plotting import snapshot_movie
+
+    snap = Path(args.run) / "snapshots.h5"
+    if not snap.is_file():
+        raise CaseError(f"not a run folder (no snapshots.h5): {args.run}")
+    if args.fps < 1:
+        raise CaseError(f"--fps: must be >= 1, got {args.fps}")
+    out = Path(args.out) if args.out else Path(args.run) / "movie.mp4"
+    try:
+        written = snapshot_movie(snap, out, args.field, args.fps)
+    except (ValueError, OSError, KeyError) as err:
+        raise CaseError(str(err)) from None
+    print(f"movie: {written}")
+    return 0
+
+
 def _floats(text, name):
     if not text:
         return []
@@ -264,6 +281,12 @@ def main(argv=None) -> int:
     p.add_argument("--average", type=float, default=0.15, help="averaging time of the Laplace measurement, s")
     p.add_argument("--contact-angle", help="liquid-solid factors for sessile-drop contact angles, e.g. 0.5,0.9")
     p.set_defaults(func=_cmd_calibrate)
+    p = sub.add_parser("movie", help="render a run's snapshots to MP4 (GIF where no encoder is present)")
+    p.add_argument("run", help="run folder")
+    p.add_argument("--field", default="phase", help="colour by phase (default) or a snapshot field, e.g. T, vapour_pressure")
+    p.add_argument("--out", help="movie file (default RUN/movie.mp4; .gif without ffmpeg)")
+    p.add_argument("--fps", type=int, default=8, help="frames per second")
+    p.set_defaults(func=_cmd_movie)
     p = sub.add_parser("rve", help="porosity, effective vapour diffusivity and tortuosity of a structure")
     p.add_argument("--array", type=float, metavar="PHI", help="square (cubic) array of discs (spheres) at solid fraction PHI")
     p.add_argument("--random", type=float, metavar="PHI", help="random packing of equal discs (spheres) at solid fraction PHI")

@@ -113,3 +113,51 @@ class RunFolder:
         else:
             os.replace(self.tmp, self.target)
         return False
+
+
+def write_xdmf(h5_path: Path) -> Path | None:
+    """An XDMF file beside ``snapshots.h5`` (``snapshots.xdmf``) so that ParaView opens the time
+    series: one grid of points (polyvertex) per snapshot with positions ``x`` and every dataset of
+    as many rows as attributes (scalars, vectors, tensors by their shape).  Snapshots without
+    positions (the 1-D model's profiles) give no file (returns None)."""
+    import xml.etree.ElementTree as ET
+
+    h5_path = Path(h5_path)
+    root = ET.Element("Xdmf", Version="3.0")
+    domain = ET.SubElement(root, "Domain")
+    series = ET.SubElement(domain, "Grid", Name="snapshots", GridType="Collection", CollectionType="Temporal")
+    count = 0
+    with h5py.File(h5_path, "r") as f:
+        for key in sorted(f.get("snapshots", {})):
+            g = f["snapshots"][key]
+            if "x" not in g:
+                continue
+            x = g["x"]
+            n, dim = x.shape
+            grid = ET.SubElement(series, "Grid", Name=f"snapshot {key}", GridType="Uniform")
+            ET.SubElement(grid, "Time", Value=repr(float(g.attrs["t_s"])))
+            ET.SubElement(grid, "Topology", TopologyType="Polyvertex", NumberOfElements=str(n), NodesPerElement="1")
+            geo = ET.SubElement(grid, "Geometry", GeometryType="XYZ" if dim == 3 else "XY")
+            _data_item(geo, h5_path.name, f"/snapshots/{key}/x", x)
+            for name in sorted(g):
+                d = g[name]
+                if name == "x" or d.ndim == 0 or d.shape[0] != n or d.ndim > 2:
+                    continue
+                kind = "Scalar" if d.ndim == 1 else ("Vector" if d.shape[1] in (2, 3) else "Matrix")
+                att = ET.SubElement(grid, "Attribute", Name=name, AttributeType=kind, Center="Node")
+                _data_item(att, h5_path.name, f"/snapshots/{key}/{name}", d)
+            count += 1
+    if count == 0:
+        return None
+    out = h5_path.with_suffix(".xdmf")
+    ET.ElementTree(root).write(out, xml_declaration=True, encoding="utf-8")
+    return out
+
+
+def _data_item(parent, file_name, path, dataset):
+    import xml.etree.ElementTree as ET
+
+    kinds = {"f": "Float", "i": "Int", "u": "UInt"}
+    item = ET.SubElement(parent, "DataItem", Format="HDF", Dimensions=" ".join(str(s) for s in dataset.shape),
+                         NumberType=kinds.get(dataset.dtype.kind, "Float"), Precision=str(dataset.dtype.itemsize))
+    item.text = f"{file_name}:{path}"

@@ -201,3 +201,56 @@ def porous_snapshots_figure(snapshots: Path, path: Path, columns: int = 5) -> No
     fig.colorbar(sc, ax=ax[0].tolist(), shrink=0.8, label="vapour pressure [Pa]")
     fig.savefig(path, dpi=120)
     plt.close(fig)
+
+
+PHASE_COLOURS = {0: "tab:blue", 1: "tab:red", 2: "0.75", 3: "0.3", 4: "0.55"}
+
+
+def snapshot_movie(snapshots: Path, path: Path, field: str = "phase", fps: int = 8) -> Path:
+    """Render every snapshot of ``snapshots.h5`` to a movie: MP4 where matplotlib finds an ffmpeg
+    encoder and ``path`` ends in .mp4, else an animated GIF (Pillow); particles in the x-y plane,
+    coloured by phase or by ``field`` (one colour scale over all frames).  Returns the file written."""
+    from matplotlib import animation
+
+    snaps = read_snapshots(Path(snapshots))
+    if not snaps:
+        raise ValueError(f"{snapshots}: no snapshots")
+    if "x" not in snaps[0][1]:
+        raise ValueError(f"{snapshots}: the snapshots hold no particle positions (1-D model)")
+    available = sorted(k for k, v in snaps[0][1].items() if v.ndim == 1 and v.shape[0] == snaps[0][1]["x"].shape[0])
+    if field not in available:
+        raise ValueError(f"field '{field}' not in the snapshots (available: {', '.join(available)})")
+    path = Path(path)
+    if path.suffix == ".mp4" and not animation.writers.is_available("ffmpeg"):
+        path = path.with_suffix(".gif")
+    x_all = np.concatenate([s["x"][:, :2] for _, s in snaps])
+    lo, hi = x_all.min(axis=0), x_all.max(axis=0)
+    values = np.concatenate([s[field] for _, s in snaps]) if field != "phase" else None
+    fig, ax = plt.subplots(figsize=(5, 5))
+    ax.set_xlim(lo[0], hi[0])
+    ax.set_ylim(lo[1], hi[1])
+    ax.set_aspect("equal")
+    ax.set_axis_off()
+    sc = ax.scatter([], [], s=4, linewidths=0)
+    if values is not None:
+        sc.set_cmap("viridis")
+        sc.set_clim(float(np.min(values)), float(np.max(values)))
+        fig.colorbar(sc, ax=ax, shrink=0.8, label=field)
+    title = ax.set_title("")
+
+    def draw(k):
+        t, s = snaps[k]
+        keep = s["phase"] != 9 if "phase" in s else np.ones(len(s["x"]), bool)  # removed particles
+        sc.set_offsets(s["x"][keep, :2])
+        if values is None:
+            sc.set_color([PHASE_COLOURS.get(int(p), "k") for p in s["phase"][keep]])
+        else:
+            sc.set_array(s[field][keep])
+        title.set_text(f"t = {t:.3g} s")
+        return sc, title
+
+    anim = animation.FuncAnimation(fig, draw, frames=len(snaps), blit=False)
+    writer = animation.FFMpegWriter(fps=fps) if path.suffix == ".mp4" else animation.PillowWriter(fps=fps)
+    anim.save(path, writer=writer, dpi=100)
+    plt.close(fig)
+    return path

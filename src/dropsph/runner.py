@@ -1,8 +1,9 @@
 """Run a case with SPH or the 1-D reference model and write its run folder.
 
 ``run_case`` is what ``dropsph run`` calls; the same files come out of both models:
-``config.toml``, ``history.csv``, ``snapshots.h5``, ``summary.json`` and ``history.png`` (the
-two-period crust model, lumped in temperature, writes no ``snapshots.h5``).
+``config.toml``, ``history.csv``, ``snapshots.h5`` with ``snapshots.xdmf`` beside it (ParaView;
+particle runs), ``summary.json`` and ``history.png`` (the two-period crust model, lumped in
+temperature, writes no ``snapshots.h5``).
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ from . import __version__
 from .analysis import evaporation_constant, heatup_time
 from .config import Case, CaseError, to_toml
 from .crust1d import CrustDroplet
-from .io import RunFolder, SnapshotWriter, write_history, write_json
+from .io import RunFolder, SnapshotWriter, write_history, write_json, write_xdmf
 from .reference1d import quasi_steady
 from .scenarios import build_reference, build_sph, liquid_properties, transfer_law
 
@@ -263,6 +264,8 @@ def run_case(case: Case, out: str | Path, progress: bool = False, figures: bool 
             summary.update(info)
         summary["wall_s"] = time.perf_counter() - start
         write_json(tmp / "summary.json", summary)
+        if (tmp / "snapshots.h5").exists():
+            write_xdmf(tmp / "snapshots.h5")
         if figures and porous:
             from .plotting import porous_history_figure, porous_snapshots_figure
 
