@@ -55,3 +55,22 @@ def test_movie_bad_input(short_run, tmp_path, run_cli):
     r = run_cli("movie", str(one_d), "--out", str(out))
     assert r.returncode == 2 and "no particle positions" in r.stderr
     assert not out.exists()
+
+
+@pytest.mark.parametrize("damage", ["truncated", "foreign"])
+@pytest.mark.parametrize("command", ["movie", "figure", "rve"])
+def test_damaged_snapshot_files_give_one_line(short_run, tmp_path, run_cli, damage, command):
+    import shutil
+
+    run = tmp_path / "run"
+    shutil.copytree(short_run, run)
+    h5 = run / "snapshots.h5"
+    data = h5.read_bytes()
+    h5.write_bytes(data[: len(data) // 3] if damage == "truncated" else b"not an HDF5 file\n")
+    out = tmp_path / ("out.gif" if command == "movie" else "out.png")
+    args = {"movie": ("movie", str(run), "--out", str(out)), "figure": ("figure", str(run), "--out", str(out)),
+            "rve": ("rve", "--run", str(run), "--out", str(tmp_path / "out.json"))}[command]
+    r = run_cli(*args)
+    assert r.returncode == 2
+    assert "snapshots.h5" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+    assert not out.exists() and not (tmp_path / "out.json").exists()

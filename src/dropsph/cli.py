@@ -109,7 +109,10 @@ def _cmd_figure(args) -> int:
         hist[label] = [{k: h[k][i] for k in h} for i in range(n)]
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    suspension_snapshots_figure(runs, out)
+    try:
+        suspension_snapshots_figure(runs, out)
+    except ValueError as err:
+        raise CaseError(str(err)) from None
     rates = out.with_name(out.stem + "-drying" + out.suffix)
     suspension_history_figure(hist, rates)
     print(f"snapshots: {out}")

@@ -72,14 +72,18 @@ PAPER_TIMES_S = (0.0, 0.075, 0.5, 1.0, 2.0)
 
 
 def read_snapshots(path: Path) -> list[tuple[float, dict]]:
-    """All snapshots of ``snapshots.h5`` as ``(t_s, {field: array})``, in time order."""
+    """All snapshots of ``snapshots.h5`` as ``(t_s, {field: array})``, in time order; a truncated
+    or foreign file raises ValueError naming it."""
     import h5py
 
     out = []
-    with h5py.File(path, "r") as f:
-        for key in sorted(f["snapshots"]):
-            g = f["snapshots"][key]
-            out.append((float(g.attrs["t_s"]), {k: g[k][()] for k in g}))
+    try:
+        with h5py.File(path, "r") as f:
+            for key in sorted(f["snapshots"]):
+                g = f["snapshots"][key]
+                out.append((float(g.attrs["t_s"]), {k: g[k][()] for k in g}))
+    except (OSError, KeyError) as err:
+        raise ValueError(f"{path}: not a readable dropsph snapshot file ({err})") from None
     return out
 
 

@@ -305,12 +305,15 @@ def structure_from_run(snapshots, spacing: float, window: float = 0.5) -> Struct
     in whole spacings; bodies whose centres lie in the window are kept."""
     import h5py
 
-    with h5py.File(snapshots, "r") as f:
-        keys = sorted(f["snapshots"])
-        if not keys:
-            raise ValueError(f"{snapshots}: no snapshots")
-        g = f["snapshots"][keys[-1]]
-        x, body = g["x"][()], g["body"][()]
+    try:
+        with h5py.File(snapshots, "r") as f:
+            keys = sorted(f["snapshots"])
+            if not keys:
+                raise ValueError(f"{snapshots}: no snapshots")
+            g = f["snapshots"][keys[-1]]
+            x, body = g["x"][()], g["body"][()]
+    except (OSError, KeyError) as err:
+        raise ValueError(f"{snapshots}: not a readable suspension snapshot file ({err})") from None
     ids = np.unique(body[body >= 0])
     if ids.size < 2:
         raise ValueError(f"{snapshots}: the run has {ids.size} solid bodies; a structure needs at least 2")
