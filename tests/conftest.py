@@ -1,5 +1,8 @@
+import contextlib
+import io
 import subprocess
 import sys
+import traceback
 
 import numpy as np
 import pytest
@@ -11,12 +14,25 @@ def rng():
 
 
 def _run_cli(*args):
-    return subprocess.run([sys.executable, "-m", "dropsph.cli", *args], capture_output=True, text=True)
+    """``dropsph.cli.main`` in this process (the JIT-compiled kernels are shared between calls),
+    with its output captured; an uncaught exception gives exit status 1 and its traceback."""
+    from dropsph.cli import main
+
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            code = main([str(a) for a in args])
+        except SystemExit as exc:  # argparse
+            code = exc.code if isinstance(exc.code, int) else 1
+        except Exception:  # noqa: BLE001 - reported like the interpreter would
+            traceback.print_exc()
+            code = 1
+    return subprocess.CompletedProcess(["dropsph", *args], code, out.getvalue(), err.getvalue())
 
 
 @pytest.fixture(scope="session")
 def run_cli():
-    """``dropsph`` in a subprocess: ``run_cli("run", ...)`` returns the CompletedProcess."""
+    """``dropsph``: ``run_cli("run", ...)`` returns a CompletedProcess (returncode, stdout, stderr)."""
     return _run_cli
 
 

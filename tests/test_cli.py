@@ -84,3 +84,13 @@ def test_case_reference_doc_is_current():
 
     doc = Path(__file__).parent.parent / "docs" / "cases.md"
     assert doc.read_text() == reference_markdown(), "regenerate: python -m dropsph.config > docs/cases.md"
+
+
+def test_the_installed_command_runs():
+    import subprocess
+    import sys
+
+    r = subprocess.run([sys.executable, "-m", "dropsph.cli", "--version"], capture_output=True, text=True)
+    assert r.returncode == 0 and r.stdout.startswith("dropsph ")
+    r = subprocess.run([sys.executable, "-m", "dropsph.cli", "run", "no-such-case"], capture_output=True, text=True)
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
