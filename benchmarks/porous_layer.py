@@ -16,8 +16,9 @@ import tomllib
 
 from dropsph import cases
 from dropsph.config import validate
-from dropsph.porous import porous_layer, run_porous_layer
+from dropsph.porous import run_porous_layer
 from dropsph.properties import water_liquid
+from dropsph.runner import porous_layer_of
 
 
 def main() -> None:
@@ -30,8 +31,7 @@ def main() -> None:
     t_end = args.t_end or case.run.t_end_s
     walls, steps, n = [], 0, 0
     for _ in range(args.repeat):
-        layer = porous_layer(case.geometry.spacing_m, po.width_spacings, po.depth_spacings, po.gas_spacings,
-                             tuple(po.radii_spacings), po.pitch_large_spacings, po.pitch_small_spacings)
+        layer = porous_layer_of(case)
         t0 = time.perf_counter()
         _, d = run_porous_layer(layer, T, 0.0, water_liquid(T).density / po.speedup, t_end, case.run.output_interval_s)
         walls.append(time.perf_counter() - t0)

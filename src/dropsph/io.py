@@ -12,6 +12,7 @@ import math
 import os
 import shutil
 import tempfile
+import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import h5py
@@ -120,8 +121,6 @@ def write_xdmf(h5_path: Path) -> Path | None:
     series: one grid of points (polyvertex) per snapshot with positions ``x`` and every dataset of
     as many rows as attributes (scalars, vectors, tensors by their shape).  Snapshots without
     positions (the 1-D model's profiles) give no file (returns None)."""
-    import xml.etree.ElementTree as ET
-
     h5_path = Path(h5_path)
     root = ET.Element("Xdmf", Version="3.0")
     domain = ET.SubElement(root, "Domain")
@@ -155,8 +154,6 @@ def write_xdmf(h5_path: Path) -> Path | None:
 
 
 def _data_item(parent, file_name, path, dataset):
-    import xml.etree.ElementTree as ET
-
     kinds = {"f": "Float", "i": "Int", "u": "UInt"}
     item = ET.SubElement(parent, "DataItem", Format="HDF", Dimensions=" ".join(str(s) for s in dataset.shape),
                          NumberType=kinds.get(dataset.dtype.kind, "Float"), Precision=str(dataset.dtype.itemsize))

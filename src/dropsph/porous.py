@@ -98,6 +98,9 @@ class VapourDrying:
         self.dt_max = 0.1 * self.h**2 / self.D
         self.converted_at = np.full(n, np.nan)
         self.boundaries = boundaries
+        self._coef = np.where(self.phase == Phase.SOLID, 0.0, self.D)  # solids never change phase
+        self._ones = np.ones(n)
+        self._vols = np.full(n, self.vol)
         self.gas_flow = None
         if move_gas:
             # the gas density of its total pressure; viscosity 0.1 c_s h (the role of an artificial viscosity)
@@ -108,10 +111,8 @@ class VapourDrying:
 
     def rates(self) -> np.ndarray:
         """``dp_i/dt`` [Pa/s] of eq 16 for every particle (liquid at saturation, solids none)."""
-        coef = np.where(self.phase == Phase.SOLID, 0.0, self.D)
-        ones = np.ones(self.x.shape[0])
         f = np.where(self.phase == Phase.LIQUID, self.p_sat, self.p)
-        return self.k * diffusion_rate(f, coef, ones, np.full(self.x.shape[0], self.vol), ones, self.pairs)
+        return self.k * diffusion_rate(f, self._coef, self._ones, self._vols, self._ones, self.pairs)
 
     def balance(self) -> WaterBalance:
         gas = self.phase == Phase.GAS
@@ -150,7 +151,7 @@ class VapourDrying:
             g.step(dt)
             if not np.array_equal(g.x, self.x):
                 self.x = g.x.copy()
-                self.pairs = build_pairs(self.x, self.h, self.boundaries)
+                self.pairs = g.pairs_at(self.x)
         return dt
 
 

@@ -141,15 +141,23 @@ def run_reference(case: Case, folder: Path) -> tuple[list[dict], dict]:
     return rows, {"cells": case.reference1d.cells}
 
 
+def porous_layer_of(case: Case):
+    """The :class:`~dropsph.porous.PorousLayer` that a porous-layer case describes."""
+    from .porous import porous_layer
+
+    po = case.porous
+    return porous_layer(case.geometry.spacing_m, po.width_spacings, po.depth_spacings, po.gas_spacings,
+                        tuple(po.radii_spacings), po.pitch_large_spacings, po.pitch_small_spacings)
+
+
 def run_porous(case: Case, folder: Path) -> tuple[list[dict], dict]:
     """The porous layer of the paper's Figure 4 (:mod:`dropsph.porous`), isothermal at the initial
     temperature; the fixed gas holds ``gas.relative_humidity`` times the saturation pressure."""
-    from .porous import porous_layer, run_porous_layer, summarise_porous
+    from .porous import run_porous_layer, summarise_porous
     from .properties import saturation_pressure_iapws, water_liquid
 
     po, T = case.porous, case.initial.temperature_K
-    layer = porous_layer(case.geometry.spacing_m, po.width_spacings, po.depth_spacings, po.gas_spacings,
-                         tuple(po.radii_spacings), po.pitch_large_spacings, po.pitch_small_spacings)
+    layer = porous_layer_of(case)
     p_inf = case.gas.relative_humidity * float(saturation_pressure_iapws(T))
     rho_l = water_liquid(T, case.gas.pressure_Pa).density / po.speedup
     snaps = SnapshotWriter(folder / "snapshots.h5", to_toml(case), __version__)

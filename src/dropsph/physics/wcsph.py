@@ -60,6 +60,14 @@ class GasSolver:
         self.boundaries = boundaries
         self.t, self.steps = 0.0, 0
         self.p = np.zeros(n)
+        self._pairs = None
+
+    def pairs_at(self, x):
+        """Neighbour pairs at ``x``; the last list is kept, so the second half-kick of a step and
+        the first of the next (same positions) share one search."""
+        if self._pairs is None or not np.array_equal(self._pairs[0], x):
+            self._pairs = (x.copy(), build_pairs(x, self.h, self.boundaries))
+        return self._pairs[1]
 
     def _boundary_state(self, pairs):
         """Adami's extrapolated pressure and density on the boundary particles."""
@@ -77,7 +85,7 @@ class GasSolver:
                                                self.rho0, self.c, self.gamma), self.rho)
 
     def _rates(self):
-        pairs = build_pairs(self.x, self.h, self.boundaries)
+        pairs = self.pairs_at(self.x)
         self.p = np.where(self.gas, tait_pressure(self.rho, self.rho0, self.c, self.gamma), self.p)
         self._boundary_state(pairs)
         a = pressure_acceleration(self.p, self.m, self.rho, pairs)
