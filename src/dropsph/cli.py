@@ -10,6 +10,7 @@ from pathlib import Path
 
 from . import __version__, cases
 from .config import CaseError, apply_override, load, validate
+from .driver import NumericalFailure
 
 
 def _resolve(spec: str) -> dict:
@@ -29,14 +30,23 @@ def _cmd_cases(args) -> int:
 
 
 def _cmd_run(args) -> int:
-    from .runner import run_case
+    from .runner import resume_case, run_case
 
-    data = _resolve(args.case)
-    for s in args.set or []:
-        apply_override(data, s)
-    case = validate(data)
-    out = Path(args.out) if args.out else Path("runs") / f"{case.name}-{case.model}"
-    res = run_case(case, out, progress=not args.quiet and sys.stderr.isatty())
+    progress = not args.quiet and sys.stderr.isatty()
+    if args.resume:
+        if args.case or args.set or args.out:
+            raise CaseError("--resume DIR takes no case, --set or --out (the run folder holds its case)")
+        res = resume_case(args.resume, progress=progress)
+        case = validate(load(res.folder / "config.toml"))
+    else:
+        if not args.case:
+            raise CaseError("run needs a case (built-in name or case file) or --resume DIR")
+        data = _resolve(args.case)
+        for s in args.set or []:
+            apply_override(data, s)
+        case = validate(data)
+        out = Path(args.out) if args.out else Path("runs") / f"{case.name}-{case.model}"
+        res = run_case(case, out, progress=progress)
     s = res.summary
     print(f"run folder: {res.folder}")
     print(f"figure:     {res.folder / 'history.png'}")
@@ -258,8 +268,9 @@ def main(argv=None) -> int:
     sub = parser.add_subparsers(dest="command", required=True)
     sub.add_parser("cases", help="list the built-in cases").set_defaults(func=_cmd_cases)
     p = sub.add_parser("run", help="run a built-in case or a case file")
-    p.add_argument("case", help="built-in case name or path to a TOML case file")
+    p.add_argument("case", nargs="?", help="built-in case name or path to a TOML case file")
     p.add_argument("--out", help="run folder (default runs/<case>-<model>)")
+    p.add_argument("--resume", metavar="DIR", help="continue the killed run of folder DIR from its last checkpoint")
     p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a case key, e.g. gas.temperature_K=350")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_run)
@@ -311,6 +322,10 @@ def main(argv=None) -> int:
     except CaseError as err:
         print(f"dropsph: error: {err}", file=sys.stderr)
         return 2
+    except NumericalFailure as err:
+        where = getattr(err, "folder", None)
+        print(f"dropsph: {err}; last good state: {where / 'checkpoint.h5' if where else 'not written'}", file=sys.stderr)
+        return 3
 
 
 if __name__ == "__main__":

@@ -129,6 +129,8 @@ class Numerics(_Section):
     dt_max_s: float = Field(0.05, gt=0, description="largest time step, s")
     explicit_safety: float = Field(0.1, gt=0, le=0.5, description="safety factor of the explicit conduction limit")
     max_mass_change: float = Field(0.05, gt=0, le=0.5, description="largest mass fraction a particle loses per step")
+    dt_fixed_s: float = Field(0.0, ge=0, description="fixed time step in place of the solver's stability limits, s (0: adaptive); above those limits a run is unstable and stops with a numerical failure")
+    dt_min_s: float = Field(1e-9, gt=0, description="a step shorter than this (not cut short by an output time) stops the run as a time-step collapse, s")
 
 
 class Reference(_Section):
@@ -141,6 +143,8 @@ class Run(_Section):
     output_interval_s: float = Field(0.1, gt=0, description="time between history rows and snapshots, s")
     snapshot_every: int = Field(10, ge=1, description="write a snapshot every this many history rows")
     stop_radius_fraction: float = Field(0.2, ge=0, lt=1, description="stop a droplet run when R/R0 falls below this")
+    checkpoint_wall_s: float = Field(300.0, gt=0, description="write a checkpoint after this much wall-clock time, s")
+    checkpoint_interval_s: float = Field(0.0, ge=0, description="also write a checkpoint after this much simulated time, s (0: by wall time only)")
 
 
 class Case(_Section):
@@ -280,6 +284,8 @@ def _toml_value(v) -> str:
         return "true" if v else "false"
     if isinstance(v, (int, float)):
         return repr(v)
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
     s = str(v).replace("\\", "\\\\").replace('"', '\\"')
     return f'"{s}"'
 

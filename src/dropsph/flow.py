@@ -84,6 +84,13 @@ class FlowSolver:
         self.last = {}
         self._pairs_cache = None
 
+    def __getstate__(self):
+        """Checkpoint state: everything but the kept neighbour list and the last step's
+        diagnostics (rebuilt when needed; the search is deterministic)."""
+        state = self.__dict__.copy()
+        state["_pairs_cache"], state["last"] = None, {}
+        return state
+
     def _pairs_at(self, x, active):
         """Neighbour pairs at positions ``x`` among ``active`` particles; the last list is kept, so
         the time-step limit, the predictor and the evaporation of the previous step share it."""

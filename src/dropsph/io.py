@@ -1,7 +1,7 @@
 """Run-folder files: history.csv, snapshots.h5, summary.json, config.toml.
 
-Files are written into a temporary folder beside the target and moved into place when the run
-has finished, so a failed or interrupted run never leaves a half-written result folder.
+A run writes into ``OUT.partial`` beside its result folder and moves it into place when it has
+finished (:mod:`dropsph.driver`), so ``OUT`` is always a complete result.
 """
 
 from __future__ import annotations
@@ -11,7 +11,6 @@ import json
 import math
 import os
 import shutil
-import tempfile
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -90,30 +89,17 @@ class SnapshotWriter:
         self.f.close()
 
 
-class RunFolder:
-    """Context manager: a temporary folder that replaces ``target`` on success and vanishes on failure."""
-
-    def __init__(self, target: Path):
-        self.target = Path(target)
-
-    def __enter__(self) -> Path:
-        self.target.parent.mkdir(parents=True, exist_ok=True)
-        self.tmp = Path(tempfile.mkdtemp(prefix=f".{self.target.name}.", dir=self.target.parent))
-        return self.tmp
-
-    def __exit__(self, exc_type, exc, tb):
-        if exc_type is not None:
-            shutil.rmtree(self.tmp, ignore_errors=True)
-            return False
-        if self.target.exists():
-            old = self.target.with_name(f".{self.target.name}.old")
-            shutil.rmtree(old, ignore_errors=True)
-            os.replace(self.target, old)
-            os.replace(self.tmp, self.target)
-            shutil.rmtree(old, ignore_errors=True)
-        else:
-            os.replace(self.tmp, self.target)
-        return False
+def replace_folder(src: Path, target: Path) -> None:
+    """Move the finished folder ``src`` to ``target``, replacing an older ``target`` (renames only)."""
+    src, target = Path(src), Path(target)
+    if target.exists():
+        old = target.with_name(f".{target.name}.old")
+        shutil.rmtree(old, ignore_errors=True)
+        os.replace(target, old)
+        os.replace(src, target)
+        shutil.rmtree(old, ignore_errors=True)
+    else:
+        os.replace(src, target)
 
 
 def write_xdmf(h5_path: Path) -> Path | None:

@@ -109,6 +109,17 @@ class VapourDrying:
                                       gas_sound_speed, 0.1 * gas_sound_speed * self.h * rho_g,
                                       boundaries=boundaries, cutoff_spacings=cutoff_spacings)
 
+    def __getstate__(self):
+        """Checkpoint state: everything but the neighbour list, rebuilt from ``x`` on load."""
+        state = self.__dict__.copy()
+        state["pairs"] = state["_ones"] = state["_vols"] = None
+        return state
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+        self.pairs = build_pairs(self.x, self.h, self.boundaries)
+        self._ones, self._vols = np.ones(len(self.x)), np.full(len(self.x), self.vol)
+
     def rates(self) -> np.ndarray:
         """``dp_i/dt`` [Pa/s] of eq 16 for every particle (liquid at saturation, solids none)."""
         f = np.where(self.phase == Phase.LIQUID, self.p_sat, self.p)
@@ -213,30 +224,39 @@ def front_depths(drying: VapourDrying, layer: PorousLayer, initial_liquid: np.nd
     return tuple(out)
 
 
+def porous_row(d: VapourDrying, layer: PorousLayer, initial_liquid: np.ndarray, liquid_density: float,
+               start: WaterBalance, previous: dict | None) -> dict:
+    """The history row of the drying ``d`` of ``layer``: ``t_s``, water masses, the balance error
+    against ``start``, the drying rate since the ``previous`` row (NaN for the first) and the
+    front depths."""
+    b = d.balance()
+    large, small = front_depths(d, layer, initial_liquid, liquid_density)
+    row = {"t_s": d.t, "liquid_mass_kg": b.liquid, "vapour_mass_kg": b.vapour, "vapour_left_kg": b.left,
+           "water_total_kg": b.total, "water_balance_error": (b.total - start.total) / start.total,
+           "evaporated_mass_kg": start.liquid - b.liquid,
+           "front_depth_large_pores_m": large, "front_depth_small_pores_m": small,
+           "gas_particles": int(np.sum(d.phase == Phase.GAS))}
+    if previous is not None:
+        row["drying_rate_kg_s"] = (previous["liquid_mass_kg"] - b.liquid) / (d.t - previous["t_s"])
+    else:
+        row["drying_rate_kg_s"] = float("nan")
+    return row
+
+
 def run_porous_layer(layer: PorousLayer, T: float, p_inf: float, liquid_density: float, t_end: float,
                      output_interval: float, on_output=None, move_gas: bool = False) -> tuple[list[dict], VapourDrying]:
-    """Dry ``layer`` for ``t_end`` [s]; one history row per ``output_interval`` [s] (``t_s``,
-    water masses, drying rate, front depths); ``on_output(drying, row)`` after each row."""
+    """Dry ``layer`` for ``t_end`` [s]; one history row per ``output_interval`` [s] (:func:`porous_row`);
+    ``on_output(drying, row)`` after each row.  (``dropsph run`` steps the same model through
+    :mod:`dropsph.driver`, with checkpoints.)"""
     d = VapourDrying(layer.x, layer.phase, layer.spacing, T, p_inf, liquid_density, move_gas=move_gas)
     initial_liquid = d.phase == Phase.LIQUID
     b0 = d.balance()
     rows: list[dict] = []
 
     def record():
-        b = d.balance()
-        large, small = front_depths(d, layer, initial_liquid, liquid_density)
-        row = {"t_s": d.t, "liquid_mass_kg": b.liquid, "vapour_mass_kg": b.vapour, "vapour_left_kg": b.left,
-               "water_total_kg": b.total, "water_balance_error": (b.total - b0.total) / b0.total,
-               "evaporated_mass_kg": b0.liquid - b.liquid,
-               "front_depth_large_pores_m": large, "front_depth_small_pores_m": small,
-               "gas_particles": int(np.sum(d.phase == Phase.GAS))}
-        if rows:
-            row["drying_rate_kg_s"] = (rows[-1]["liquid_mass_kg"] - b.liquid) / (d.t - rows[-1]["t_s"])
-        else:
-            row["drying_rate_kg_s"] = float("nan")
-        rows.append(row)
+        rows.append(porous_row(d, layer, initial_liquid, liquid_density, b0, rows[-1] if rows else None))
         if on_output is not None:
-            on_output(d, row)
+            on_output(d, rows[-1])
 
     record()
     n_out = int(np.floor(t_end / output_interval + 1e-9))

@@ -1,6 +1,8 @@
 """Run a case with SPH or the 1-D reference model and write its run folder.
 
-``run_case`` is what ``dropsph run`` calls; the same files come out of both models:
+``run_case`` is what ``dropsph run`` calls and ``resume_case`` what ``dropsph run --resume`` calls;
+a run works in ``OUT.partial`` with checkpoints (:mod:`dropsph.driver`) and becomes ``OUT`` when
+it has finished.  The same files come out of both models:
 ``config.toml``, ``history.csv``, ``snapshots.h5`` with ``snapshots.xdmf`` beside it (ParaView;
 particle runs), ``summary.json`` and ``history.png`` (the two-period crust model, lumped in
 temperature, writes no ``snapshots.h5``).
@@ -9,6 +11,7 @@ temperature, writes no ``snapshots.h5``).
 from __future__ import annotations
 
 import json
+import shutil
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -17,11 +20,12 @@ import numpy as np
 
 from . import __version__
 from .analysis import evaporation_constant, heatup_time
-from .config import Case, CaseError, to_toml
+from .config import Case, CaseError, load, to_toml, validate
 from .crust1d import CrustDroplet
-from .io import RunFolder, SnapshotWriter, write_history, write_json, write_xdmf
+from .driver import CHECKPOINT, FAILURE, SnapshotParts, drive, make_job, read_checkpoint
+from .io import SnapshotWriter, replace_folder, write_history, write_json, write_xdmf
 from .reference1d import quasi_steady
-from .scenarios import build_reference, build_sph, liquid_properties, transfer_law
+from .scenarios import build_reference, liquid_properties, transfer_law
 
 
 @dataclass
@@ -46,70 +50,6 @@ def _progress(total: float, enabled: bool):
     from tqdm import tqdm
 
     return tqdm(total=total, unit="s", desc="simulated", bar_format="{l_bar}{bar}| {n:.3g}/{total:.3g} s [{elapsed}<{remaining}]")
-
-
-def _advance(model, t_out: float, dt_max: float, bar) -> None:
-    """Step ``model`` to ``t_out`` [s] with its stable step, at most ``dt_max`` [s]."""
-    while model.t < t_out - 1e-12 * max(1.0, t_out):
-        t0 = model.t
-        model.step(min(dt_max, model.stable_dt(), t_out - model.t))
-        if bar is not None:
-            bar.update(model.t - t0)
-
-
-def run_sph(case: Case, folder: Path, progress: bool = False) -> tuple[list[dict], dict]:
-    sim = build_sph(case)
-    times = output_times(case)
-    rows = [sim.observe()]
-    config = to_toml(case)
-    snaps = SnapshotWriter(folder / "snapshots.h5", config, __version__)
-    fields = lambda: {"x": sim.p.x, "T": sim.p.T, "m": sim.p.m, "phase": sim.p.phase, "surface_area": sim.surface()}  # noqa: E731
-    snaps.write(0.0, fields())
-    bar = _progress(case.run.t_end_s, progress)
-    r_stop = case.run.stop_radius_fraction * case.geometry.radius_m
-    try:
-        for k, t_out in enumerate(times[1:], start=1):
-            _advance(sim, t_out, np.inf, bar)
-            rows.append(sim.observe())
-            if k % case.run.snapshot_every == 0 or k == len(times) - 1:
-                snaps.write(sim.t, fields())
-            if not np.any(sim.p.liquid):
-                break
-            if case.geometry.kind == "droplet" and rows[-1]["equivalent_radius_m"] < r_stop:
-                snaps.write(sim.t, fields())
-                break
-    finally:
-        snaps.close()
-        if bar is not None:
-            bar.close()
-    return rows, {"steps": sim.steps, "particles": sim.p.n, "particles_represented": sim.p.n * sim.multiplicity}
-
-
-def run_suspension(case: Case, folder: Path, progress: bool = False) -> tuple[list[dict], dict]:
-    """A 2-D suspension droplet with moving particles (:mod:`dropsph.suspension_run`)."""
-    from .suspension_run import SuspensionObserver, build_suspension, summarise_suspension
-
-    solver = build_suspension(case)
-    obs = SuspensionObserver(case, solver)
-    times = output_times(case)
-    rows = [obs.observe()]
-    snaps = SnapshotWriter(folder / "snapshots.h5", to_toml(case), __version__)
-    snaps.write(0.0, obs.fields())
-    bar = _progress(case.run.t_end_s, progress)
-    dt_max = case.numerics.dt_max_s
-    try:
-        for k, t_out in enumerate(times[1:], start=1):
-            _advance(solver, t_out, dt_max, bar)
-            rows.append(obs.observe())
-            if k % case.run.snapshot_every == 0 or k == len(times) - 1:
-                snaps.write(solver.t, obs.fields())
-    finally:
-        snaps.close()
-        if bar is not None:
-            bar.close()
-    summary = summarise_suspension(case, rows, obs)
-    summary.update({"steps": solver.steps, "particles": solver.p.n})
-    return rows, summary
 
 
 def run_reference(case: Case, folder: Path) -> tuple[list[dict], dict]:
@@ -148,38 +88,6 @@ def porous_layer_of(case: Case):
     po = case.porous
     return porous_layer(case.geometry.spacing_m, po.width_spacings, po.depth_spacings, po.gas_spacings,
                         tuple(po.radii_spacings), po.pitch_large_spacings, po.pitch_small_spacings)
-
-
-def run_porous(case: Case, folder: Path) -> tuple[list[dict], dict]:
-    """The porous layer of the paper's Figure 4 (:mod:`dropsph.porous`), isothermal at the initial
-    temperature; the fixed gas holds ``gas.relative_humidity`` times the saturation pressure."""
-    from .porous import run_porous_layer, summarise_porous
-    from .properties import saturation_pressure_iapws, water_liquid
-
-    po, T = case.porous, case.initial.temperature_K
-    layer = porous_layer_of(case)
-    p_inf = case.gas.relative_humidity * float(saturation_pressure_iapws(T))
-    rho_l = water_liquid(T, case.gas.pressure_Pa).density / po.speedup
-    snaps = SnapshotWriter(folder / "snapshots.h5", to_toml(case), __version__)
-    count = [0]
-
-    def on_output(d, row):
-        if count[0] % case.run.snapshot_every == 0:
-            snaps.write(d.t, {"x": d.x, "phase": d.phase, "vapour_pressure": d.p, "m": d.m})
-        count[0] += 1
-
-    try:
-        rows, d = run_porous_layer(layer, T, p_inf, rho_l, case.run.t_end_s, case.run.output_interval_s, on_output,
-                                   move_gas=po.move_gas)
-    finally:
-        snaps.close()
-    summary = {"case": case.name, "model": "sph-porous-layer", **summarise_porous(rows), "steps": d.steps,
-               "particles": int(len(layer.x)), "liquid_density_kg_m3": rho_l, "p_inf_Pa": p_inf, "p_sat_Pa": d.p_sat,
-               "vapour_diffusivity_m2_s": d.D}
-    for name, side in (("large", 0), ("small", 1)):
-        m = layer.side == side
-        summary[f"porosity_{name}_pores"] = float(np.mean(layer.phase[m] == 0))
-    return rows, summary
 
 
 def crust_ratio(case: Case) -> float:
@@ -247,49 +155,106 @@ def summarise(case: Case, rows: list[dict]) -> dict:
     return out
 
 
-def run_case(case: Case, out: str | Path, progress: bool = False, figures: bool = True) -> RunResult:
-    """Run ``case`` and write its run folder ``out`` (replaced atomically on success)."""
+def partial_folder(out: str | Path) -> Path:
+    """The folder a run works in until it has finished: ``OUT.partial`` beside ``OUT``."""
     out = Path(out)
+    return out.with_name(out.name + ".partial")
+
+
+def run_case(case: Case, out: str | Path, progress: bool = False, figures: bool = True) -> RunResult:
+    """Run ``case`` and write its run folder ``out``.
+
+    The run works in ``OUT.partial`` (checkpoints, history and snapshots as it goes; see
+    :mod:`dropsph.driver`) and replaces ``out`` when it has finished, so ``out`` is always a
+    complete result.  A killed run can be continued with :func:`resume_case`; a numerical failure
+    raises :class:`~dropsph.driver.NumericalFailure` and leaves the partial folder with the last
+    good state."""
+    out = Path(out)
+    work = partial_folder(out)
     start = time.perf_counter()
-    with RunFolder(out) as tmp:
-        (tmp / "config.toml").write_text(to_toml(case))
-        suspension = case.geometry.kind == "suspension"
-        crust = case.crust.solid_fraction > 0
-        porous = case.geometry.kind == "porous-layer"
-        if suspension:
-            rows, summary = run_suspension(case, tmp, progress)
-        elif porous:
-            rows, summary = run_porous(case, tmp)
-        elif crust:
-            rows, summary = run_crust(case, tmp)
-        elif case.model == "sph":
-            rows, info = run_sph(case, tmp, progress)
-        else:
-            rows, info = run_reference(case, tmp)
-        write_history(tmp / "history.csv", rows)
-        if not (suspension or crust or porous):
-            summary = summarise(case, rows)
-            summary.update(info)
-        summary["wall_s"] = time.perf_counter() - start
-        write_json(tmp / "summary.json", summary)
-        if (tmp / "snapshots.h5").exists():
-            write_xdmf(tmp / "snapshots.h5")
-        if figures and porous:
-            from .plotting import porous_history_figure, porous_snapshots_figure
+    if work.exists():
+        shutil.rmtree(work)
+    work.mkdir(parents=True)
+    (work / "config.toml").write_text(to_toml(case))
+    job = make_job(case)
+    _drive(job, work, case, progress)
+    return _finish(case, job, work, out, start, figures)
 
-            porous_history_figure(rows, tmp / "history.png")
-            porous_snapshots_figure(tmp / "snapshots.h5", tmp / "snapshots.png")
-        elif figures and crust:
-            from .plotting import crust_figure
 
-            crust_figure({case.name: rows}, tmp / "history.png")
-        elif figures and suspension:
-            from .plotting import suspension_history_figure, suspension_snapshots_figure
+def _drive(job, work: Path, case: Case, progress: bool) -> None:
+    """Step ``job`` (None: a 1-D model, solved in :func:`_finish`) with a progress bar."""
+    if job is None:
+        return
+    bar = _progress(case.run.t_end_s, progress)
+    if bar is not None:
+        bar.update(job.t)
+    try:
+        drive(job, work, bar)
+    finally:
+        if bar is not None:
+            bar.close()
 
-            suspension_history_figure({case.name: rows}, tmp / "history.png")
-            suspension_snapshots_figure({case.name: tmp / "snapshots.h5"}, tmp / "snapshots.png")
-        elif figures:
-            from .plotting import history_figure
 
-            history_figure(rows, tmp / "history.png", title=f"{case.name} ({case.model})", droplet=case.geometry.kind == "droplet")
+def resume_case(folder: str | Path, progress: bool = False, figures: bool = True) -> RunResult:
+    """Continue the run of ``folder`` (``OUT`` or ``OUT.partial``) from its last checkpoint, or
+    from the start where it wrote none (the 1-D models are one solve and always start again).
+    The resumed run ends in the same state as one never interrupted (see :mod:`dropsph.driver`).
+    :class:`~dropsph.config.CaseError` when there is nothing to resume."""
+    folder = Path(folder)
+    work = folder if folder.name.endswith(".partial") else partial_folder(folder)
+    out = work.with_name(work.name.removesuffix(".partial"))
+    if not work.is_dir():
+        if (out / "summary.json").exists():
+            raise CaseError(f"{out} is a finished run; nothing to resume")
+        raise CaseError(f"nothing to resume: no run folder {work}")
+    config = work / "config.toml"
+    if not config.exists():
+        raise CaseError(f"{work}: not a run folder (no config.toml)")
+    case = validate(load(config))
+    start = time.perf_counter()
+    job = read_checkpoint(work) if (work / CHECKPOINT).exists() else make_job(case)
+    (work / FAILURE).unlink(missing_ok=True)
+    _drive(job, work, case, progress)
+    return _finish(case, job, work, out, start, figures)
+
+
+def _finish(case: Case, job, work: Path, out: Path, start: float, figures: bool) -> RunResult:
+    """Summary, gathered snapshots, ParaView file and figures in ``work``; then ``work`` becomes ``out``."""
+    suspension = case.geometry.kind == "suspension"
+    crust = case.crust.solid_fraction > 0
+    porous = case.geometry.kind == "porous-layer"
+    if job is not None:
+        rows, summary = job.rows, job.summary()
+        SnapshotParts(work).gather(work / "snapshots.h5", to_toml(case))
+    elif crust:
+        rows, summary = run_crust(case, work)
+    else:
+        rows, info = run_reference(case, work)
+        summary = summarise(case, rows)
+        summary.update(info)
+    write_history(work / "history.csv", rows)
+    summary["wall_s"] = time.perf_counter() - start
+    write_json(work / "summary.json", summary)
+    if (work / "snapshots.h5").exists():
+        write_xdmf(work / "snapshots.h5")
+    if figures and porous:
+        from .plotting import porous_history_figure, porous_snapshots_figure
+
+        porous_history_figure(rows, work / "history.png")
+        porous_snapshots_figure(work / "snapshots.h5", work / "snapshots.png")
+    elif figures and crust:
+        from .plotting import crust_figure
+
+        crust_figure({case.name: rows}, work / "history.png")
+    elif figures and suspension:
+        from .plotting import suspension_history_figure, suspension_snapshots_figure
+
+        suspension_history_figure({case.name: rows}, work / "history.png")
+        suspension_snapshots_figure({case.name: work / "snapshots.h5"}, work / "snapshots.png")
+    elif figures:
+        from .plotting import history_figure
+
+        history_figure(rows, work / "history.png", title=f"{case.name} ({case.model})", droplet=case.geometry.kind == "droplet")
+    (work / CHECKPOINT).unlink(missing_ok=True)
+    replace_folder(work, out)
     return RunResult(folder=out, history=rows, summary=summary)

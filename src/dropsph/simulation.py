@@ -107,6 +107,17 @@ class Simulation:
         self._geometry_cache = None
         self._last_face_mean = None
 
+    def __getstate__(self):
+        """Checkpoint state: everything but the neighbour list, which is rebuilt from the fixed
+        positions on load (the same list: the search is deterministic)."""
+        state = self.__dict__.copy()
+        state["pairs"] = None
+        return state
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+        self.pairs = build_pairs(self.p.x, self.h, self.boundaries)
+
     # --- geometry -------------------------------------------------------------------------
     def liquid_volume(self) -> float:
         p = self.p

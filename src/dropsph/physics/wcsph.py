@@ -62,6 +62,11 @@ class GasSolver:
         self.p = np.zeros(n)
         self._pairs = None
 
+    def __getstate__(self):
+        state = self.__dict__.copy()
+        state["_pairs"] = None  # rebuilt at the next step (deterministic search)
+        return state
+
     def pairs_at(self, x):
         """Neighbour pairs at ``x``; the last list is kept, so the second half-kick of a step and
         the first of the next (same positions) share one search."""

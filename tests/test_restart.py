@@ -1,0 +1,145 @@
+"""Checkpoints, restart after SIGKILL, and numerical failures (dropsph.driver)."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pytest
+
+from dropsph.driver import read_checkpoint
+
+# a 0.3 s suspension run (316 particles, about 200 steps) with a checkpoint every 0.05 s of wall time
+SUSPENSION = ["suspension-small-weak", "--quiet", "--set", "run.t_end_s=0.3", "--set", "geometry.radius_m=2.5e-3",
+              "--set", "run.output_interval_s=0.01", "--set", "run.snapshot_every=2",
+              "--set", "run.checkpoint_wall_s=0.05"]
+# a small porous layer, 4 s of drying (about 6000 steps), checkpoints every 0.25 s of simulated time
+POROUS = ["porous-layer", "--quiet", "--set", "porous.width_spacings=16", "--set", "porous.depth_spacings=8",
+          "--set", "porous.gas_spacings=4", "--set", "porous.radii_spacings=[1.5]", "--set", "porous.pitch_large_spacings=5",
+          "--set", "porous.pitch_small_spacings=4", "--set", "run.t_end_s=4", "--set", "run.output_interval_s=0.1",
+          "--set", "run.checkpoint_interval_s=0.25", "--set", "run.checkpoint_wall_s=1e9"]
+
+
+def _rows(path: Path) -> int:
+    try:
+        return max(0, len(path.read_text().splitlines()) - 1)
+    except FileNotFoundError:
+        return 0
+
+
+def _kill_at(args, out: Path, rows: int, extra_s: float) -> int:
+    """Start ``dropsph run`` in a subprocess, SIGKILL it ``extra_s`` after its history reached
+    ``rows`` rows; returns the rows there were when it died."""
+    history = Path(str(out) + ".partial") / "history.csv"
+    proc = subprocess.Popen([sys.executable, "-m", "dropsph.cli", "run", *args, "--out", str(out)],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    deadline = time.monotonic() + 120
+    while _rows(history) < rows and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.01)
+    time.sleep(extra_s)
+    assert proc.poll() is None, f"the run ended before it was killed: {proc.stderr.read().decode()}"
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    return _rows(history)
+
+
+def _final_fields(folder: Path) -> dict:
+    with h5py.File(folder / "snapshots.h5", "r") as f:
+        keys = sorted(f["snapshots"])
+        last = f["snapshots"][keys[-1]]
+        return {"count": len(keys), "t": last.attrs["t_s"], **{k: last[k][()] for k in last}}
+
+
+@pytest.mark.parametrize("args", [SUSPENSION, POROUS], ids=["suspension", "porous-layer"])
+def test_killed_runs_resume_to_the_same_result_bit_for_bit(tmp_path, run_cli, args):
+    ref = tmp_path / "uninterrupted"
+    r = run_cli("run", *args, "--out", ref)
+    assert r.returncode == 0, r.stderr
+    history = (ref / "history.csv").read_text()
+    total = len(history.splitlines()) - 1
+    final = _final_fields(ref)
+    rng = np.random.default_rng(7)
+    # killed early (maybe before any checkpoint), in the middle and late, at random moments within
+    for share in (0.1, 0.45, 0.8):
+        out = tmp_path / f"killed-{share}"
+        at = _kill_at(args, out, max(1, int(share * total)), float(rng.uniform(0.0, 0.3)))
+        partial = Path(str(out) + ".partial")
+        assert partial.is_dir() and not out.exists()
+        assert 1 <= at < total + 1
+        # what the killed run wrote is readable: whole history rows, complete snapshot files
+        lines = (partial / "history.csv").read_text().splitlines()
+        assert all(line.count(",") == lines[0].count(",") for line in lines)
+        for part in (partial / "snapshots.parts").glob("*.h5"):
+            with h5py.File(part, "r") as f:
+                assert "x" in f[part.stem]
+        r = run_cli("run", "--resume", out)
+        assert r.returncode == 0, r.stderr
+        assert (out / "history.csv").read_text() == history, f"history differs after a kill at row {at}"
+        resumed = _final_fields(out)
+        assert resumed.keys() == final.keys()
+        for k in final:
+            assert np.array_equal(resumed[k], final[k]), f"{k} differs after a kill at row {at}"
+        assert not partial.exists() and not (out / "checkpoint.h5").exists()
+
+
+def test_blow_up_stops_with_the_step_time_and_particles_and_a_good_checkpoint(tmp_path, run_cli):
+    out = tmp_path / "blown"
+    r = run_cli("run", *SUSPENSION, "--out", out, "--set", "numerics.dt_fixed_s=0.05", "--set", "run.output_interval_s=0.3")
+    assert r.returncode == 3
+    err = r.stderr.strip()
+    assert len(err.splitlines()) == 1 and "Traceback" not in err
+    assert "numerical failure at step" in err and "(t = " in err and "particle" in err
+    partial = Path(str(out) + ".partial")
+    assert not out.exists()
+    assert "numerical failure" in (partial / "failure.txt").read_text()
+    job = read_checkpoint(partial)  # the last good state: readable, finite
+    step = int(err.split("step ")[1].split()[0])
+    assert job.steps == step - 1
+    assert np.isclose(job.t, 0.05 * (step - 1))
+    for name, a in job.arrays().items():
+        assert np.all(np.isfinite(a)), name
+    assert np.all(np.abs(job.model.p.x) < 1.0)
+
+
+def test_porous_blow_up_names_the_field(tmp_path, run_cli):
+    out = tmp_path / "blown"
+    r = run_cli("run", *POROUS, "--out", out, "--set", "numerics.dt_fixed_s=0.05", "--set", "run.t_end_s=100",
+                "--set", "run.output_interval_s=10")
+    assert r.returncode == 3, r.stderr
+    assert "vapour pressure is not finite" in r.stderr or "mass is not finite" in r.stderr
+    assert read_checkpoint(Path(str(out) + ".partial")).steps > 0
+
+
+@pytest.mark.parametrize("damage", ["truncate", "foreign", "garbage"])
+def test_damaged_checkpoint_gives_one_line(tmp_path, run_cli, damage):
+    out = tmp_path / "run"
+    r = run_cli("run", *POROUS, "--out", out, "--set", "numerics.dt_fixed_s=0.05", "--set", "run.t_end_s=100",
+                "--set", "run.output_interval_s=10")
+    assert r.returncode == 3
+    ck = Path(str(out) + ".partial") / "checkpoint.h5"
+    if damage == "truncate":
+        ck.write_bytes(ck.read_bytes()[:2000])
+    elif damage == "foreign":
+        with h5py.File(ck, "w") as f:
+            f["data"] = np.arange(3)
+    else:
+        with h5py.File(ck, "r+") as f:
+            del f["state"]
+            f["state"] = np.frombuffer(b"not a pickle at all", np.uint8)
+    r = run_cli("run", "--resume", out)
+    assert r.returncode == 2
+    assert len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr
+    assert "checkpoint" in r.stderr
+
+
+def test_resume_needs_a_broken_run(tmp_path, run_cli, short_run):
+    r = run_cli("run", "--resume", tmp_path / "nothing")
+    assert r.returncode == 2 and "nothing to resume" in r.stderr
+    r = run_cli("run", "--resume", short_run)
+    assert r.returncode == 2 and "finished run" in r.stderr
+    r = run_cli("run", "porous-layer", "--resume", short_run)
+    assert r.returncode == 2 and "--resume" in r.stderr
