@@ -143,3 +143,31 @@ def test_resume_needs_a_broken_run(tmp_path, run_cli, short_run):
     assert r.returncode == 2 and "finished run" in r.stderr
     r = run_cli("run", "porous-layer", "--resume", short_run)
     assert r.returncode == 2 and "--resume" in r.stderr
+
+
+def test_collapsed_time_step_stops_the_run(tmp_path, run_cli):
+    out = tmp_path / "collapse"
+    r = run_cli("run", *SUSPENSION, "--out", out, "--set", "numerics.dt_min_s=0.5")
+    assert r.returncode == 3
+    assert "step 1 " in r.stderr and "time step collapsed" in r.stderr and "numerics.dt_min_s" in r.stderr
+    assert read_checkpoint(Path(str(out) + ".partial")).steps == 0
+
+
+def test_failed_pressure_solve_stops_the_run(tmp_path, run_cli, monkeypatch):
+    from dropsph.physics.projection import PressureSolver
+
+    calls = {"n": 0}
+    solve = PressureSolver.solve
+
+    def failing(self, A, b, x0=None):
+        calls["n"] += 1
+        if calls["n"] == 5:
+            raise RuntimeError("pressure Poisson solve did not converge (relative residual 0.5)")
+        return solve(self, A, b, x0)
+
+    monkeypatch.setattr(PressureSolver, "solve", failing)
+    out = tmp_path / "ppe"
+    r = run_cli("run", *SUSPENSION, "--out", out)
+    assert r.returncode == 3
+    assert "step 5 " in r.stderr and "Poisson solve did not converge" in r.stderr
+    assert read_checkpoint(Path(str(out) + ".partial")).steps == 4

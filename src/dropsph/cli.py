@@ -1,4 +1,4 @@
-"""Command-line interface: ``dropsph cases | run | validate | figure | compare | calibrate | rve | movie``; a thin
+"""Command-line interface: ``dropsph cases | run | sweep | validate | figure | compare | calibrate | rve | movie``; a thin
 layer on the Python API."""
 
 from __future__ import annotations
@@ -9,17 +9,8 @@ import tomllib
 from pathlib import Path
 
 from . import __version__, cases
-from .config import CaseError, apply_override, load, validate
+from .config import CaseError, apply_override, load, resolve, validate
 from .driver import NumericalFailure
-
-
-def _resolve(spec: str) -> dict:
-    """A case file path or a built-in case name, as a dict."""
-    if spec.endswith(".toml") or Path(spec).exists():
-        return load(spec)
-    if spec in cases.names():
-        return tomllib.loads(cases.text(spec))
-    raise CaseError(f"unknown case '{spec}' (not a file; built-in cases: {', '.join(cases.names())})")
 
 
 def _cmd_cases(args) -> int:
@@ -41,7 +32,7 @@ def _cmd_run(args) -> int:
     else:
         if not args.case:
             raise CaseError("run needs a case (built-in name or case file) or --resume DIR")
-        data = _resolve(args.case)
+        data = resolve(args.case)
         for s in args.set or []:
             apply_override(data, s)
         case = validate(data)
@@ -226,6 +217,18 @@ def _cmd_movie(args) -> int:
     return 0
 
 
+def _cmd_sweep(args) -> int:
+    from .sweep import run_sweep
+
+    rows = run_sweep(args.sweep, args.out, scheduler=args.scheduler, workers=args.workers)
+    out = Path(args.out) if args.out else Path("sweeps") / Path(args.sweep).stem
+    failed = [r for r in rows if r["status"] != "ok"]
+    print(f"{len(rows) - len(failed)} of {len(rows)} runs finished; table: {out / 'sweep.csv'}")
+    if (out / "sweep.png").exists():
+        print(f"figure: {out / 'sweep.png'}")
+    return 1 if failed else 0
+
+
 def _floats(text, name):
     if not text:
         return []
@@ -274,6 +277,12 @@ def main(argv=None) -> int:
     p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a case key, e.g. gas.temperature_K=350")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_run)
+    p = sub.add_parser("sweep", help="a parameter study on Dask: every run of a sweep file, one table")
+    p.add_argument("sweep", help="sweep file (TOML: base case, [set], [grid] or [[runs]], [figure])")
+    p.add_argument("--out", help="sweep folder (default sweeps/<file stem>)")
+    p.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler address (default: a LocalCluster here)")
+    p.add_argument("--workers", type=int, default=2, help="worker processes of the LocalCluster (default 2)")
+    p.set_defaults(func=_cmd_sweep)
     p = sub.add_parser("validate", help="validate SPH against the 1-D model (fig1) or the paper's suspension claims (suspension)")
     p.add_argument("which", help="fig1 or suspension")
     p.add_argument("--out", help="output folder (default results/validate-<which>)")

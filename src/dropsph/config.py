@@ -247,13 +247,19 @@ def apply_override(data: dict, assignment: str) -> dict:
     if "=" not in assignment:
         raise CaseError(f"override '{assignment}' is not of the form key=value")
     key, raw = assignment.split("=", 1)
-    key = key.strip()
     try:
         value = tomllib.loads(f"v = {raw.strip()}")["v"]
     except tomllib.TOMLDecodeError:
         value = raw.strip()
+    return set_key(data, key.strip(), value)
+
+
+def set_key(data: dict, key: str, value) -> dict:
+    """Set the dotted ``key`` (e.g. ``flow.liquid_solid``) of the case dict ``data`` to ``value``."""
     node = data
     parts = key.split(".")
+    if not all(parts):
+        raise CaseError(f"unknown key '{key}'")
     for part in parts[:-1]:
         nxt = node.setdefault(part, {})
         if not isinstance(nxt, dict):
@@ -261,6 +267,17 @@ def apply_override(data: dict, assignment: str) -> dict:
         node = nxt
     node[parts[-1]] = value
     return data
+
+
+def resolve(spec: str) -> dict:
+    """A case file path or a built-in case name, as a dict (not yet validated)."""
+    from . import cases
+
+    if spec.endswith(".toml") or Path(spec).exists():
+        return load(spec)
+    if spec in cases.names():
+        return tomllib.loads(cases.text(spec))
+    raise CaseError(f"unknown case '{spec}' (not a file; built-in cases: {', '.join(cases.names())})")
 
 
 def to_toml(case: Case) -> str:

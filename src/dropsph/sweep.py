@@ -1,0 +1,256 @@
+"""Parameter studies on Dask: ``dropsph sweep SWEEP.toml``.
+
+A sweep file names a base case, fixed overrides and either a grid (every combination) or a list
+of runs::
+
+    base = "suspension-small-weak"        # built-in case or case file (relative to this file)
+    [set]                                  # applied to every run
+    "run.t_end_s" = 0.5
+    [grid]                                 # every combination, in this order
+    "flow.liquid_solid" = [0.5, 1.2]
+    "geometry.solid_pitch_spacings" = [6.0, 7.0, 8.0]
+    # or, instead of [grid]:  [[runs]] tables of key = value
+    [figure]                               # optional
+    x = "flow.liquid_solid"
+    y = ["porosity", "mean_cluster_size"]
+
+Every run's case is validated before anything is written (a bad value names the run and the
+key).  Run ``i`` goes to ``OUT/runs/NNN``; each is one Dask task, on a ``LocalCluster`` of
+``--workers`` processes (one thread each) or on the scheduler at ``--scheduler ADDRESS``.  A run
+whose folder is finished with the same ``config.toml`` is skipped; one left as ``NNN.partial``
+(killed, or its worker lost) continues from its checkpoint; a failing run is recorded with its
+error and the others go on.  ``OUT/sweep.csv`` has one row per run: ``run``, ``status``
+(``ok``/``failed``), ``error``, the swept keys, then the scalar outputs of ``summary.json``;
+``OUT/sweep.png`` plots the chosen outputs against the chosen input.
+"""
+
+from __future__ import annotations
+
+import csv
+import itertools
+import math
+import os
+import tomllib
+from pathlib import Path
+from typing import Any
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+from .config import CaseError, resolve, set_key, to_toml, validate
+
+PREFERRED_OUTPUTS = ("porosity", "mean_cluster_size", "liquid_mass_fraction", "first_period_end_s",
+                     "drying_rate_early_kg_s", "front_depth_large_pores_m", "evaporation_constant_m2_s",
+                     "heatup_time_s", "drying_time_s", "crust_time_s")
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+
+class Figure(_Strict):
+    x: str | None = Field(None, description="input key on the x axis (default: the first swept key)")
+    y: list[str] = Field([], description="summary outputs to plot (default: up to three headline outputs)")
+
+
+class SweepSpec(_Strict):
+    """A sweep file (see the module docstring)."""
+
+    base: str = Field(description="built-in case name or case file")
+    set: dict[str, Any] = Field({}, description="overrides applied to every run")
+    grid: dict[str, list[Any]] = Field({}, description="key -> values; every combination is run")
+    runs: list[dict[str, Any]] = Field([], description="explicit runs, each a table of overrides")
+    figure: Figure = Figure()
+
+
+def load_sweep(path: str | Path) -> tuple[SweepSpec, Path]:
+    """The validated sweep file and its folder; :class:`CaseError` with a one-line message."""
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text())
+    except FileNotFoundError:
+        raise CaseError(f"sweep file not found: {path}") from None
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as err:
+        raise CaseError(f"{path}: not valid TOML ({err})") from None
+    try:
+        spec = SweepSpec.model_validate(data)
+    except ValidationError as err:
+        e = err.errors()[0]
+        loc = ".".join(str(p) for p in e["loc"])
+        msg = "unknown key" if e["type"] == "extra_forbidden" else e["msg"]
+        raise CaseError(f"{path}: {loc}: {msg}") from None
+    if bool(spec.grid) == bool(spec.runs):
+        raise CaseError(f"{path}: give either [grid] or [[runs]] (exactly one)")
+    for key, values in spec.grid.items():
+        if not values:
+            raise CaseError(f"{path}: grid.{key}: needs at least one value")
+    return spec, path.parent
+
+
+def expand(spec: SweepSpec) -> list[dict[str, Any]]:
+    """The overrides of every run, in order (grid: the last key varies fastest)."""
+    if spec.runs:
+        return [dict(r) for r in spec.runs]
+    keys = list(spec.grid)
+    return [dict(zip(keys, combo)) for combo in itertools.product(*(spec.grid[k] for k in keys))]
+
+
+def resolve_cases(spec: SweepSpec, folder: Path) -> list[tuple[dict, Any]]:
+    """(overrides, validated case) of every run; any bad run stops the sweep before it starts."""
+    base = spec.base
+    if base.endswith(".toml") and not Path(base).is_absolute():
+        base = str(folder / base)
+    out = []
+    for i, params in enumerate(expand(spec)):
+        data = resolve(base)
+        try:
+            for key, value in {**spec.set, **params}.items():
+                set_key(data, key, value)
+            case = validate(data)
+        except CaseError as err:
+            desc = ", ".join(f"{k}={v!r}" for k, v in params.items())
+            raise CaseError(f"run {i} ({desc}): {err}") from None
+        out.append((params, case))
+    if len(out) > 10000:
+        raise CaseError(f"the sweep has {len(out)} runs; at most 10000")
+    return out
+
+
+def run_one(case_data: dict, folder: str) -> dict:
+    """One sweep run in ``folder`` (a Dask task): skipped when finished with the same case,
+    continued from its checkpoint when broken, else run.  Returns ``status``, ``summary``,
+    ``error``; never raises for a failing run."""
+    import json
+
+    from .config import validate as _validate
+    from .driver import CheckpointError
+    from .runner import partial_folder, resume_case, run_case
+
+    case = _validate(case_data)
+    out = Path(folder)
+    try:
+        if (out / "summary.json").exists() and (out / "config.toml").read_text() == to_toml(case):
+            return {"status": "ok", "summary": json.loads((out / "summary.json").read_text()), "error": "", "skipped": True}
+        partial = partial_folder(out)
+        res = None
+        if (partial / "checkpoint.h5").exists() and (partial / "config.toml").read_text() == to_toml(case):
+            try:
+                res = resume_case(out, figures=False)
+            except CheckpointError:
+                res = None
+        if res is None:
+            res = run_case(case, out, figures=False)
+        return {"status": "ok", "summary": res.summary, "error": "", "skipped": False}
+    except Exception as err:  # noqa: BLE001 - a failing run is recorded, the sweep goes on
+        message = " ".join(str(err).split()) or type(err).__name__
+        return {"status": "failed", "summary": {}, "error": f"{type(err).__name__}: {message}", "skipped": False}
+
+
+def _cluster(scheduler: str | None, workers: int):
+    from dask.distributed import Client, LocalCluster
+
+    if scheduler:
+        return Client(scheduler), None
+    threads = max(1, (os.cpu_count() or 1) // workers)
+    env = {"NUMBA_NUM_THREADS": str(threads), "OMP_NUM_THREADS": str(threads), "OPENBLAS_NUM_THREADS": str(threads)}
+    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
+                           env=env, silence_logs=40)
+    return Client(cluster), cluster
+
+
+def run_sweep(path: str | Path, out: str | Path | None = None, scheduler: str | None = None, workers: int = 2,
+              log=print) -> list[dict]:
+    """Run the sweep file ``path`` into ``out`` (default ``sweeps/<file stem>``); returns the rows of
+    ``sweep.csv``.  See the module docstring."""
+    from dask.distributed import as_completed
+
+    spec, folder = load_sweep(path)
+    if workers < 1:
+        raise CaseError(f"--workers: must be >= 1, got {workers}")
+    runs = resolve_cases(spec, folder)
+    out = Path(out) if out else Path("sweeps") / Path(path).stem
+    (out / "runs").mkdir(parents=True, exist_ok=True)
+    (out / "sweep.toml").write_text(Path(path).read_text())
+    results: dict[int, dict] = {}
+    client, cluster = _cluster(scheduler, workers)
+    try:
+        futures = {client.submit(run_one, case.model_dump(), str((out / "runs" / f"{i:03d}").resolve()), pure=False,
+                                 key=f"dropsph-run-{i:03d}-{os.getpid()}"): i for i, (_, case) in enumerate(runs)}
+        for fut in as_completed(futures):
+            i = futures[fut]
+            try:
+                results[i] = fut.result()
+            except Exception as err:  # noqa: BLE001 - e.g. KilledWorker: recorded, the others go on
+                results[i] = {"status": "failed", "summary": {}, "error": f"{type(err).__name__}: {err}", "skipped": False}
+            r = results[i]
+            note = "skipped (finished)" if r.get("skipped") else r["status"]
+            log(f"run {i:03d} {note}{': ' + r['error'] if r['error'] else ''}")
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+    rows = _table(runs, results)
+    _write_csv(out / "sweep.csv", rows)
+    _figure(spec, runs, rows, out / "sweep.png")
+    return rows
+
+
+def _table(runs, results) -> list[dict]:
+    rows = []
+    for i, (params, _) in enumerate(runs):
+        r = results[i]
+        row = {"run": f"{i:03d}", "status": r["status"], "error": r["error"], **params}
+        for k, v in r["summary"].items():
+            if isinstance(v, (int, float)) and not isinstance(v, bool) and k not in row:
+                row[k] = v
+        rows.append(row)
+    return rows
+
+
+def _write_csv(path: Path, rows: list[dict]) -> None:
+    cols: list[str] = []
+    for r in rows:
+        cols += [k for k in r if k not in cols]
+    tmp = path.with_name(f".{path.name}.tmp")
+    with open(tmp, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(cols)
+        for r in rows:
+            w.writerow(["" if r.get(c) is None else r.get(c, "") for c in cols])
+    os.replace(tmp, path)
+
+
+def _figure(spec: SweepSpec, runs, rows: list[dict], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    keys = list(runs[0][0]) if runs else []
+    x = spec.figure.x or (keys[0] if keys else None)
+    ok = [r for r in rows if r["status"] == "ok"]
+    ys = spec.figure.y or [k for k in PREFERRED_OUTPUTS if any(_finite(r.get(k)) for r in ok)][:3]
+    if x is None or not ys or not ok:
+        return
+    others = [k for k in keys if k != x]
+    fig, axes = plt.subplots(1, len(ys), figsize=(4.2 * len(ys), 3.4), squeeze=False)
+    for ax, y in zip(axes[0], ys):
+        series: dict[tuple, list] = {}
+        for r in ok:
+            xv, yv = r.get(x), r.get(y)
+            if _finite(xv) and _finite(yv):
+                series.setdefault(tuple(r.get(k) for k in others), []).append((xv, yv))
+        for label, pts in series.items():
+            pts.sort()
+            name = ", ".join(f"{k}={v}" for k, v in zip(others, label)) or None
+            ax.plot([p[0] for p in pts], [p[1] for p in pts], "o-", label=name)
+        ax.set_xlabel(x)
+        ax.set_ylabel(y)
+        if len(series) > 1:
+            ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def _finite(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)

@@ -1,0 +1,140 @@
+"""dropsph sweep: parameter studies on a Dask LocalCluster."""
+
+import csv
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+SWEEP = """
+base = "suspension-small-weak"
+[set]
+"run.t_end_s" = 0.06
+"run.output_interval_s" = 0.01
+"run.checkpoint_wall_s" = 0.2
+"geometry.radius_m" = 2.5e-3
+[grid]
+"flow.liquid_solid" = [0.5, 1.2]
+"geometry.solid_pitch_spacings" = [6.0, 7.0, 8.0]
+[figure]
+x = "flow.liquid_solid"
+y = ["porosity", "liquid_mass_fraction"]
+"""
+
+
+def _table(path: Path) -> list[dict]:
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def _children(pid: int) -> list[int]:
+    out = []
+    for d in Path("/proc").iterdir():
+        if d.name.isdigit():
+            try:
+                ppid = int((d / "stat").read_text().rsplit(")", 1)[1].split()[1])
+            except (OSError, IndexError, ValueError):
+                continue
+            if ppid == pid:
+                out.append(int(d.name))
+    return out
+
+
+def _finished(out: Path) -> list[Path]:
+    return sorted(p for p in out.glob("runs/*/summary.json") if not p.parent.name.endswith(".partial"))
+
+
+def test_sweep_survives_a_killed_worker_and_restarts_only_the_missing_runs(tmp_path):
+    sweep = tmp_path / "wetting.toml"
+    sweep.write_text(SWEEP)
+    out = tmp_path / "sweep"
+    cmd = [sys.executable, "-m", "dropsph.cli", "sweep", str(sweep), "--out", str(out), "--workers", "2"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, start_new_session=True)
+    deadline = time.monotonic() + 240
+    # wait for the workers to be busy, then kill one of them mid-sweep
+    while not list(out.glob("runs/*.partial/history.csv")) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    workers = [c for c in _children(proc.pid) if b"multiprocessing" in Path(f"/proc/{c}/cmdline").read_bytes()]
+    assert len(workers) >= 2, "expected two worker processes"
+    os.kill(workers[0], signal.SIGKILL)
+    # then lose the whole sweep (client, scheduler and workers) once some runs are done
+    while len(_finished(out)) < 2 and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert proc.poll() is None, proc.stdout.read().decode()
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    done = {p.parent.name: p.stat().st_mtime_ns for p in _finished(out)}
+    assert 2 <= len(done) < 6
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stdout + r.stderr
+    rows = _table(out / "sweep.csv")
+    assert len(rows) == 6 and all(row["status"] == "ok" for row in rows)
+    assert sorted({(row["flow.liquid_solid"], row["geometry.solid_pitch_spacings"]) for row in rows}) == sorted(
+        (a, b) for a in ("0.5", "1.2") for b in ("6.0", "7.0", "8.0"))
+    # the runs finished before the kill were not run again; the others were
+    for name, mtime in done.items():
+        assert (out / "runs" / name / "summary.json").stat().st_mtime_ns == mtime
+        assert f"run {name} skipped (finished)" in r.stdout
+    assert sum("skipped (finished)" in line for line in r.stdout.splitlines()) == len(done)
+    assert not list(out.glob("runs/*.partial"))
+    assert (out / "sweep.png").stat().st_size > 0
+
+
+def test_failing_run_is_recorded_and_the_others_go_on(tmp_path, run_cli):
+    sweep = tmp_path / "s.toml"
+    sweep.write_text("""
+base = "porous-layer"
+[set]
+"porous.width_spacings" = 16
+"porous.depth_spacings" = 8
+"porous.gas_spacings" = 4
+"porous.radii_spacings" = [1.5]
+"porous.pitch_large_spacings" = 5
+"porous.pitch_small_spacings" = 4
+"run.t_end_s" = 1.0
+[[runs]]
+"porous.speedup" = 500.0
+[[runs]]
+"porous.speedup" = 500.0
+"numerics.dt_fixed_s" = 0.05
+"run.t_end_s" = 100.0
+"run.output_interval_s" = 10.0
+[[runs]]
+"porous.speedup" = 1000.0
+""")
+    r = run_cli("sweep", sweep, "--out", tmp_path / "out", "--workers", "2")
+    assert r.returncode == 1
+    rows = _table(tmp_path / "out" / "sweep.csv")
+    assert [row["status"] for row in rows] == ["ok", "failed", "ok"]
+    assert "numerical failure at step" in rows[1]["error"]
+    # half the water in the pores: the front goes deeper in the same time
+    assert float(rows[2]["front_depth_large_pores_m"]) > 1.5 * float(rows[0]["front_depth_large_pores_m"])
+
+
+@pytest.mark.parametrize("text, message", [
+    ('base = "porous-layer"\n[grid]\n"porous.speedup" = [1.0]\n[grids]\n', "grids: unknown key"),
+    ('base = "porous-layer"\n', "give either [grid] or [[runs]]"),
+    ('base = "porous-layer"\n[grid]\n"porous.speedup" = 3\n', "grid.porous.speedup"),
+    ('base = "porous-layer"\n[grid]\n"porous.speedup" = [10.0, -1.0]\n', "run 1 (porous.speedup=-1.0): porous.speedup"),
+    ('base = "porous-layer"\n[grid]\n"porous.no_such" = [1]\n', "unknown key 'porous.no_such'"),
+    ('base = "no-such-case"\n[grid]\n"porous.speedup" = [1.0]\n', "unknown case 'no-such-case'"),
+    ('base = "porous-layer"\n[set]\n"run.t_end_s" = "long"\n[grid]\n"porous.speedup" = [1.0]\n', "run.t_end_s"),
+    ("base = [", "not valid TOML"),
+])
+def test_bad_sweep_file_is_one_line_exit_2_and_writes_nothing(tmp_path, run_cli, text, message):
+    sweep = tmp_path / "bad.toml"
+    sweep.write_text(text)
+    r = run_cli("sweep", sweep, "--out", tmp_path / "out")
+    assert r.returncode == 2
+    assert len(r.stderr.strip().splitlines()) == 1 and message in r.stderr, r.stderr
+    assert not (tmp_path / "out").exists()
+
+
+def test_missing_sweep_file(tmp_path, run_cli):
+    r = run_cli("sweep", tmp_path / "none.toml", "--out", tmp_path / "out")
+    assert r.returncode == 2 and "sweep file not found" in r.stderr
+    assert not (tmp_path / "out").exists()
