@@ -31,6 +31,19 @@ def test_version_and_cases(capsys):
         ("suspension-large-strong", "geometry.solid_pitch_spacings=2", "geometry.solid_pitch_spacings"),
         ("suspension-large-strong", "flow.cohesion_m_s2=-1", "flow.cohesion_m_s2"),
         ("suspension-large-strong", "drying.layers=5", "drying.layers"),
+        # physically impossible: not liquid water, outside the property tables, steps longer than the run
+        ("fig1-heatup", "initial.temperature_K=400", "initial.temperature_K"),
+        ("fig1-heatup", "initial.temperature_K=250", "initial.temperature_K"),
+        ("fig1-heatup", "liquid.reference_temperature_K=500", "liquid.reference_temperature_K"),
+        ("fig1-heatup", "gas.temperature_K=210", "liquid.reference_temperature_K"),
+        ("fig1-heatup", "gas.temperature_K=1e5", "gas.temperature_K"),
+        ("fig1-heatup", "gas.pressure_Pa=1", "gas.pressure_Pa"),
+        ("fig1-heatup", "numerics.dt_fixed_s=100", "numerics.dt_fixed_s"),
+        ("fig1-heatup", "run.checkpoint_wall_s=0", "run.checkpoint_wall_s"),
+        ("porous-layer", "porous.pitch_small_spacings=5", "porous.pitch_small_spacings"),
+        ("porous-layer", "porous.radii_spacings='big'", "porous.radii_spacings"),
+        ("fig1-heatup", "gas.temperature_K", "gas.temperature_K"),  # no value
+        ("fig1-heatup", "gas..temperature_K=300", "gas..temperature_K"),
     ],
 )
 def test_bad_input_is_one_line_exit_2_and_writes_nothing(tmp_path, run_cli, case, override, key):
@@ -49,6 +62,54 @@ def test_unknown_key_in_case_file(tmp_path, run_cli):
     r = run_cli("run", str(case), "--out", str(tmp_path / "o"))
     assert r.returncode == 2 and "gas.humidity" in r.stderr
     assert not (tmp_path / "o").exists()
+
+
+def test_wrong_type_and_range_in_case_file_name_the_key_and_the_range(tmp_path, run_cli):
+    case = tmp_path / "bad.toml"
+    for text, message in (('[gas]\ntemperature_K = "warm"\n', "gas.temperature_K: Input should be a valid number"),
+                          ('[gas]\nrelative_humidity = 1.2\n', "gas.relative_humidity: Input should be less than or equal to 1"),
+                          ('[geometry]\nkind = "cube"\n', "geometry.kind: Input should be 'droplet', 'basin'"),
+                          ('gas = 3\n', "gas: Input should be a valid dictionary"),
+                          ('[gas\n', "not valid TOML")):
+        case.write_text(text)
+        r = run_cli("run", str(case), "--out", str(tmp_path / "o"))
+        assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
+        assert message in r.stderr, r.stderr
+        assert not (tmp_path / "o").exists() and not (tmp_path / "o.partial").exists()
+
+
+def test_python_api_rejects_bad_input_naming_the_key(tmp_path):
+    import numpy as np
+
+    import dropsph as ds
+    from dropsph.flow import FlowModels
+
+    for overrides, key in (({"gas.relative_humidity": 2.0}, "gas.relative_humidity"),
+                           ({"geometry.colour": 1}, "geometry.colour"),
+                           ({"initial.temperature_K": 380.0}, "initial.temperature_K")):
+        with pytest.raises(ds.CaseError, match=key.replace(".", r"\.")):
+            ds.run("fig1-heatup", tmp_path / "api", overrides)
+    assert list(tmp_path.iterdir()) == []
+    case = ds.load_case("fig1-heatup")
+    with pytest.raises(ValueError, match="temperature_K"):
+        case.gas.temperature_K = -3.0  # sections check every assignment
+    case.initial.temperature_K = 372.0
+    case.gas.pressure_Pa = 5e4  # water boils at 354 K here: the whole case is checked again by run
+    with pytest.raises(ds.CaseError, match="initial.temperature_K"):
+        ds.run(case, tmp_path / "api")
+    assert list(tmp_path.iterdir()) == []
+    for build, name in ((lambda: ds.GasState(temperature=330.0, relative_humidity=1.5), "relative_humidity"),
+                        (lambda: ds.GasState(temperature=-1.0, relative_humidity=0.5), "GasState.temperature"),
+                        (lambda: ds.TransferLaw(ds.GasState(5000.0, 0.5), ds.Antoine(), ds.Antoine()), "tabulated"),
+                        (lambda: ds.TransferLaw(ds.GasState(330.0, 0.5), ds.Antoine(), ds.Antoine(), mode="given"),
+                         "TransferLaw.alpha"),
+                        (lambda: ds.Models(liquid=ds.water_liquid(300.0), scheme="rk4"), "Models.scheme"),
+                        (lambda: ds.Models(liquid=ds.water_liquid(300.0), dt_max=0.0), "Models.dt_max"),
+                        (lambda: FlowModels(ppe="fast"), "FlowModels.ppe"),
+                        (lambda: FlowModels(density=-1.0), "FlowModels.density"),
+                        (lambda: ds.Particles.from_arrays(np.zeros((3, 2)), 0, -1.0, 300.0, 998.0), "spacing")):
+        with pytest.raises(ValueError, match=name):
+            build()
 
 
 def test_unknown_case_name(tmp_path, run_cli):
@@ -83,7 +144,7 @@ def test_case_reference_doc_is_current():
     from dropsph.config import reference_markdown
 
     doc = Path(__file__).parent.parent / "docs" / "cases.md"
-    assert doc.read_text() == reference_markdown(), "regenerate: python -m dropsph.config > docs/cases.md"
+    assert doc.read_text() == reference_markdown(), "regenerate: dropsph cases --reference > docs/cases.md"
 
 
 def test_the_installed_command_runs():

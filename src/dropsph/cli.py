@@ -14,6 +14,11 @@ from .driver import NumericalFailure
 
 
 def _cmd_cases(args) -> int:
+    if args.reference:
+        from .config import reference_markdown
+
+        print(reference_markdown(), end="")
+        return 0
     for name in cases.names():
         desc = tomllib.loads(cases.text(name)).get("description", "")
         print(f"{name:24s} {desc}")
@@ -269,7 +274,9 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="dropsph", description="Single-droplet drying with SPH.")
     parser.add_argument("--version", action="version", version=f"dropsph {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
-    sub.add_parser("cases", help="list the built-in cases").set_defaults(func=_cmd_cases)
+    p = sub.add_parser("cases", help="list the built-in cases")
+    p.add_argument("--reference", action="store_true", help="print the case-file reference (Markdown) instead")
+    p.set_defaults(func=_cmd_cases)
     p = sub.add_parser("run", help="run a built-in case or a case file")
     p.add_argument("case", nargs="?", help="built-in case name or path to a TOML case file")
     p.add_argument("--out", help="run folder (default runs/<case>-<model>)")

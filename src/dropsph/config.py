@@ -88,9 +88,9 @@ class Initial(_Section):
 
 
 class Gas(_Section):
-    temperature_K: float = Field(373.15, gt=0, description="gas temperature far from the surface, K")
+    temperature_K: float = Field(373.15, gt=0, le=2000, description="gas temperature far from the surface, K (200-600 K with transfer.mode = correlation: the air property tables)")
     relative_humidity: float = Field(0.5, ge=0, le=1, description="relative humidity of the gas, 0-1")
-    pressure_Pa: float = Field(101325.0, gt=0, description="gas pressure, Pa")
+    pressure_Pa: float = Field(101325.0, ge=1e4, le=1e7, description="gas pressure, Pa")
     velocity_m_s: float = Field(0.0, ge=0, description="gas speed relative to the droplet, m/s")
 
 
@@ -171,6 +171,25 @@ class Case(_Section):
 
     @model_validator(mode="after")
     def _physical(self):
+        from .properties import T_TABLE_MAX, T_TABLE_MIN, boiling_point
+
+        p = self.gas.pressure_Pa
+        hi = min(boiling_point(p), T_TABLE_MAX)
+        if not T_TABLE_MIN <= self.initial.temperature_K < hi:
+            raise ValueError(f"initial.temperature_K: liquid water at gas.pressure_Pa = {p:g} Pa needs "
+                             f"{T_TABLE_MIN:g} to {hi:.2f} K, got {self.initial.temperature_K:g}")
+        T_ref = self.liquid.reference_temperature_K
+        if T_ref is not None and not T_TABLE_MIN <= T_ref < hi:
+            raise ValueError(f"liquid.reference_temperature_K: liquid water at gas.pressure_Pa = {p:g} Pa needs "
+                             f"{T_TABLE_MIN:g} to {hi:.2f} K, got {T_ref:g}")
+        if T_ref is None and not T_TABLE_MIN <= 0.5 * (self.initial.temperature_K + self.gas.temperature_K) < hi:
+            raise ValueError(f"liquid.reference_temperature_K: the default, the mean of the initial and the gas "
+                             f"temperature, is not liquid water at {p:g} Pa; set it ({T_TABLE_MIN:g} to {hi:.2f} K)")
+        if self.transfer.mode == "correlation" and not 200.0 <= self.gas.temperature_K <= 600.0:
+            raise ValueError(f"gas.temperature_K: the correlations (transfer.mode = 'correlation') use air properties "
+                             f"tabulated 200 to 600 K, got {self.gas.temperature_K:g}")
+        if self.numerics.dt_fixed_s > self.run.t_end_s:
+            raise ValueError("numerics.dt_fixed_s: must not exceed run.t_end_s")
         if self.transfer.mode == "given" and (self.transfer.heat and self.transfer.alpha_W_m2K <= 0):
             raise ValueError("transfer.alpha_W_m2K: must be > 0 when transfer.mode = 'given' and heat is on")
         if self.transfer.mode == "given" and (self.transfer.mass and self.transfer.beta_m_s <= 0):
@@ -310,7 +329,7 @@ def _toml_value(v) -> str:
 def reference_markdown() -> str:
     """The case-file reference (docs/cases.md), generated from the schema."""
     lines = ["# Case-file reference", "",
-             "Generated from `dropsph.config` (`python -m dropsph.config > docs/cases.md`). Every key is",
+             "Generated from `dropsph.config` (`dropsph cases --reference > docs/cases.md`). Every key is",
              "optional; unknown keys are errors. Units are SI and named in the key.", ""]
     top = [(k, f) for k, f in Case.model_fields.items() if not isinstance(f.default, BaseModel)]
     lines += ["| key | default | meaning |", "|---|---|---|"]
@@ -334,7 +353,3 @@ def reference_markdown() -> str:
                 allowed.append(" / ".join(ann))
             lines.append(f"| `{key}` | `{f.default!r}` | {', '.join(allowed)} | {f.description or ''} |")
     return "\n".join(lines) + "\n"
-
-
-if __name__ == "__main__":
-    print(reference_markdown(), end="")

@@ -63,6 +63,18 @@ class FlowModels:
     evaporation: object = None
     solver: PressureSolver = field(default_factory=PressureSolver)
 
+    def __post_init__(self):
+        if not self.density > 0:
+            raise ValueError(f"FlowModels.density: must be > 0, got {self.density}")
+        if not self.viscosity >= 0:
+            raise ValueError(f"FlowModels.viscosity: must be >= 0 Pa s, got {self.viscosity}")
+        if self.ppe not in ("exact", "shao-lo"):
+            raise ValueError(f"FlowModels.ppe: must be 'exact' or 'shao-lo', got {self.ppe!r}")
+        if not 2.0 <= self.cutoff_spacings <= 5.0:
+            raise ValueError(f"FlowModels.cutoff_spacings: must be 2-5, got {self.cutoff_spacings}")
+        if not (0 <= self.relax <= 1 and self.shifting >= 0 and self.tol > 0):
+            raise ValueError("FlowModels: relax must be 0-1, shifting >= 0 and tol > 0")
+
 
 class FlowSolver:
     """Incompressible SPH of liquid and rigid solids (2-D or 3-D), see the module docstring."""

@@ -20,7 +20,7 @@ import numpy as np
 
 from . import __version__
 from .analysis import evaporation_constant, heatup_time
-from .config import Case, CaseError, load, to_toml, validate
+from .config import Case, CaseError, load, resolve, set_key, to_toml, validate
 from .crust1d import CrustDroplet
 from .driver import CHECKPOINT, FAILURE, SnapshotParts, drive, make_job, read_checkpoint
 from .io import SnapshotWriter, replace_folder, write_history, write_json, write_xdmf
@@ -153,6 +153,33 @@ def summarise(case: Case, rows: list[dict]) -> dict:
     out["final_T_surface_K"] = float(rows[-1]["T_surface_K"])
     out["final_T_mean_K"] = float(rows[-1]["T_mean_K"])
     return out
+
+
+def load_case(spec: str | Path, overrides: dict | None = None) -> Case:
+    """A built-in case name or a case file, with ``overrides`` (``{"gas.temperature_K": 350.0}``),
+    validated as by the command line; :class:`~dropsph.config.CaseError` names a bad key."""
+    data = resolve(str(spec))
+    for key, value in (overrides or {}).items():
+        set_key(data, key, value)
+    return validate(data)
+
+
+def run(spec: str | Path | Case, out: str | Path | None = None, overrides: dict | None = None,
+        progress: bool = False, figures: bool = True) -> RunResult:
+    """Run a built-in case, a case file or a :class:`~dropsph.config.Case` (with ``overrides``)
+    into ``out`` (default ``runs/<name>-<model>``), as ``dropsph run`` does."""
+    case = _override(spec, overrides or {}) if isinstance(spec, Case) else load_case(spec, overrides)
+    out = Path(out) if out is not None else Path("runs") / f"{case.name}-{case.model}"
+    return run_case(case, out, progress=progress, figures=figures)
+
+
+def _override(case: Case, overrides: dict) -> Case:
+    """``case`` with ``overrides``, validated again as a whole (a section changed on its own is
+    checked alone; the checks across sections run here)."""
+    data = case.model_dump(exclude_none=True)
+    for key, value in overrides.items():
+        set_key(data, key, value)
+    return validate(data)
 
 
 def partial_folder(out: str | Path) -> Path:

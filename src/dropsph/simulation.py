@@ -61,6 +61,18 @@ class Models:
     cutoff_spacings: float = 3.1
     renormalise: bool = True
 
+    def __post_init__(self):
+        if self.scheme not in ("explicit", "implicit"):
+            raise ValueError(f"Models.scheme: must be 'explicit' or 'implicit', got {self.scheme!r}")
+        if not self.dt_max > 0:
+            raise ValueError(f"Models.dt_max: must be > 0 s, got {self.dt_max}")
+        if not 0 < self.explicit_safety <= 0.5:
+            raise ValueError(f"Models.explicit_safety: must be in (0, 0.5], got {self.explicit_safety}")
+        if not 0 < self.max_mass_change <= 0.5:
+            raise ValueError(f"Models.max_mass_change: must be in (0, 0.5], got {self.max_mass_change}")
+        if not 2.0 <= self.cutoff_spacings <= 5.0:
+            raise ValueError(f"Models.cutoff_spacings: must be 2-5, got {self.cutoff_spacings}")
+
 
 @dataclass
 class State:

@@ -37,6 +37,16 @@ class GasState:
     pressure: float = 101325.0
     velocity: float = 0.0
 
+    def __post_init__(self):
+        if not self.temperature > 0:
+            raise ValueError(f"GasState.temperature: must be > 0 K, got {self.temperature}")
+        if not 0.0 <= self.relative_humidity <= 1.0:
+            raise ValueError(f"GasState.relative_humidity: must be 0-1, got {self.relative_humidity}")
+        if not 1e4 <= self.pressure <= 1e7:
+            raise ValueError(f"GasState.pressure: must be 1e4-1e7 Pa, got {self.pressure}")
+        if not self.velocity >= 0.0:
+            raise ValueError(f"GasState.velocity: must be >= 0 m/s, got {self.velocity}")
+
 
 @dataclass(frozen=True)
 class TransferLaw:
@@ -58,6 +68,19 @@ class TransferLaw:
     latent_heat: bool = True
     stefan: bool = False
     molar_mass: float = MW_WATER
+
+    def __post_init__(self):
+        from ..properties import AIR_T_MAX, AIR_T_MIN
+
+        if self.mode not in ("correlation", "given"):
+            raise ValueError(f"TransferLaw.mode: must be 'correlation' or 'given', got {self.mode!r}")
+        if self.mode == "correlation" and not AIR_T_MIN <= self.gas.temperature <= AIR_T_MAX:
+            raise ValueError(f"GasState.temperature: the correlations need air properties, tabulated "
+                             f"{AIR_T_MIN:g}-{AIR_T_MAX:g} K; got {self.gas.temperature}")
+        if self.mode == "given" and ((self.heat and not self.alpha > 0) or (self.mass and not self.beta > 0)):
+            raise ValueError("TransferLaw.alpha/beta: must be > 0 when mode = 'given' (for the fluxes switched on)")
+        if self.alpha < 0 or self.beta < 0 or not self.molar_mass > 0:
+            raise ValueError("TransferLaw: alpha, beta must be >= 0 and molar_mass > 0")
 
     @property
     def vapour_pressure_far(self) -> float:
