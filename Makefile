@@ -30,6 +30,7 @@ bench: $(STAMP)
 	$(PY) benchmarks/suspension_1s.py
 	$(PY) benchmarks/rve.py
 	$(PY) benchmarks/porous_layer.py
+	$(PY) benchmarks/driver_overhead.py
 
 clean:
 	rm -rf $(VENV) runs results .pytest_cache

@@ -63,13 +63,14 @@ def test_killed_runs_resume_to_the_same_result_bit_for_bit(tmp_path, run_cli, ar
     total = len(history.splitlines()) - 1
     final = _final_fields(ref)
     rng = np.random.default_rng(7)
-    # killed early (maybe before any checkpoint), in the middle and late, at random moments within
-    for share in (0.1, 0.45, 0.8):
+    # killed early (maybe before any checkpoint), in the middle, late, and while it writes its
+    # results (after the last row), at random moments within
+    for share in (0.1, 0.45, 0.8, 1.0):
         out = tmp_path / f"killed-{share}"
         at = _kill_at(args, out, max(1, int(share * total)), float(rng.uniform(0.0, 0.3)))
         partial = Path(str(out) + ".partial")
         assert partial.is_dir() and not out.exists()
-        assert 1 <= at < total + 1
+        assert 1 <= at <= total
         # what the killed run wrote is readable: whole history rows, complete snapshot files
         lines = (partial / "history.csv").read_text().splitlines()
         assert all(line.count(",") == lines[0].count(",") for line in lines)

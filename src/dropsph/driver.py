@@ -22,7 +22,8 @@ After every step the state is checked: a NaN or infinity in a particle field, a 
 the run's domain, a pressure or conduction solve that does not converge, or a step shorter than
 ``numerics.dt_min_s`` stops the run with :class:`NumericalFailure`, naming the step, the time and
 the particles involved; the checkpoint then holds the last good state (the one before the failed
-step) and ``failure.txt`` the message.
+step, rebuilt by replaying the deterministic steps from the state kept at the start of the output
+interval, so that no copy is made per step) and ``failure.txt`` the message.
 
 The checkpoint's state is a Python pickle inside HDF5 (with the format, the version, the time, the
 step and a hash of ``config.toml`` as attributes): resume only run folders you made.
@@ -33,7 +34,6 @@ from __future__ import annotations
 import hashlib
 import os
 import pickle
-import shutil
 import time
 from pathlib import Path
 
@@ -156,7 +156,6 @@ class SnapshotParts:
                     part.copy(part[p.stem], group, name=p.stem)
 
         atomic_h5(out, fill)
-        shutil.rmtree(self.dir)
 
 
 class HistoryLog:
@@ -235,9 +234,6 @@ class Job:
     def positions(self):
         return None
 
-    def set_model(self, model) -> None:
-        self.model = model
-
     def _fixed_or(self, limit: float, t_out: float) -> float:
         fixed = self.case.numerics.dt_fixed_s
         return min(fixed if fixed > 0 else limit, t_out - self.t)
@@ -302,9 +298,6 @@ class SuspensionJob(Job):
         self.model = build_suspension(case)
         self.obs = SuspensionObserver(case, self.model)
         self.domain = _grown_box(self.model.p.x, 20.0)  # no walls: only a particle flung far out
-
-    def set_model(self, model):
-        self.model = self.obs.solver = model
 
     def advance(self, t_out):
         dt = self._fixed_or(min(self.case.numerics.dt_max_s, self.model.stable_dt()), t_out)
@@ -403,11 +396,13 @@ def make_job(case: Case) -> Job | None:
 def _health(job: Job) -> str | None:
     """What is wrong with the state after a step, or None.  A sum is finite only when every term
     is, so the common case costs one pass per field."""
-    for name, a in job.arrays().items():
+    arrays = job.arrays()
+    with np.errstate(invalid="ignore", over="ignore"):
+        finite = [np.isfinite(np.sum(a)) for a in arrays.values()]
+    for ok, (name, a) in zip(finite, arrays.items()):
+        if ok:
+            continue
         a = np.asarray(a)
-        with np.errstate(invalid="ignore", over="ignore"):
-            if np.isfinite(np.sum(a)):
-                continue
         bad = ~np.isfinite(a).reshape(a.shape[0], -1).all(axis=1)
         if np.any(bad):
             return f"{name} is not finite at {_particles(bad)}"
@@ -446,10 +441,16 @@ def _record(job: Job, folder: Path, history: HistoryLog, parts: SnapshotParts, l
         job.done = True
 
 
-def _fail(job: Job, folder: Path, good: bytes, message: str):
-    job.set_model(pickle.loads(good))
-    text = f"numerical failure at step {job.steps + 1} (t = {job.t:.6g} s): {message}"
-    write_checkpoint(folder, job)
+def _fail(job: Job, folder: Path, anchor: bytes, t_out: float, message: str):
+    """Stop the run: rebuild the last good state (the one before the failing step) by replaying
+    the steps from ``anchor``, the job pickled at the start of this output interval (the steps are
+    deterministic), write it as the checkpoint and ``failure.txt``, raise :class:`NumericalFailure`."""
+    failed = job.steps + 1
+    text = f"numerical failure at step {failed} (t = {job.t:.6g} s): {message}"
+    good = pickle.loads(anchor)
+    while good.steps < failed - 1:
+        good.advance(t_out)
+    write_checkpoint(folder, good)
     (Path(folder) / FAILURE).write_text(text + "\n")
     err = NumericalFailure(text)
     err.folder = Path(folder)
@@ -462,6 +463,7 @@ def drive(job: Job, folder: Path, progress=None) -> Job:
     folder = Path(folder)
     history, parts = HistoryLog(folder / "history.csv"), SnapshotParts(folder)
     if not job.rows:
+        parts.truncate(0)  # a run started again from the beginning
         _record(job, folder, history, parts, last=False)
     else:
         history.rewrite(job.rows)
@@ -471,18 +473,21 @@ def drive(job: Job, folder: Path, progress=None) -> Job:
     wall_last, sim_last = time.monotonic(), job.t
     while not job.done and job.k < len(job.times):
         t_out = job.times[job.k]
+        anchor = pickle.dumps(job, protocol=pickle.HIGHEST_PROTOCOL)
         while job.t < t_out - 1e-12 * max(1.0, t_out):
-            good = pickle.dumps(job.model, protocol=pickle.HIGHEST_PROTOCOL)
-            t0 = job.t
+            t0, steps = job.t, job.steps
             try:
                 taken, wanted = job.advance(t_out)
             except (RuntimeError, FloatingPointError, ZeroDivisionError, ValueError) as err:
-                _fail(job, folder, good, str(err))
+                job.model.t, job.model.steps = t0, steps  # the message names the step that failed
+                _fail(job, folder, anchor, t_out, str(err))
             problem = _health(job)
             if problem is None and not taken >= dt_min and taken < wanted * (1 - 1e-9):
                 problem = f"time step collapsed to {taken:.3g} s (numerics.dt_min_s = {dt_min:.3g} s)"
             if problem is not None:
-                _fail(job, folder, good, problem)
+                job.model.steps = steps
+                job.model.t = t0
+                _fail(job, folder, anchor, t_out, problem)
             if progress is not None:
                 progress.update(job.t - t0)
             now = time.monotonic()

@@ -22,8 +22,8 @@ from . import __version__
 from .analysis import evaporation_constant, heatup_time
 from .config import Case, CaseError, load, resolve, set_key, to_toml, validate
 from .crust1d import CrustDroplet
-from .driver import CHECKPOINT, FAILURE, SnapshotParts, drive, make_job, read_checkpoint
-from .io import SnapshotWriter, replace_folder, write_history, write_json, write_xdmf
+from .driver import CHECKPOINT, FAILURE, PARTS, SnapshotParts, drive, make_job, read_checkpoint
+from .io import SnapshotWriter, read_history, replace_folder, write_history, write_json, write_xdmf
 from .reference1d import quasi_steady
 from .scenarios import build_reference, liquid_properties, transfer_law
 
@@ -238,6 +238,13 @@ def resume_case(folder: str | Path, progress: bool = False, figures: bool = True
     if not config.exists():
         raise CaseError(f"{work}: not a run folder (no config.toml)")
     case = validate(load(config))
+    if not (work / CHECKPOINT).exists() and (work / "summary.json").exists():
+        # killed after every file was written, before the rename: finish that
+        shutil.rmtree(work / PARTS, ignore_errors=True)
+        replace_folder(work, out)
+        h = read_history(out / "history.csv")
+        rows = [{k: float(v[i]) for k, v in h.items()} for i in range(len(h["t_s"]))]
+        return RunResult(folder=out, history=rows, summary=json.loads((out / "summary.json").read_text()))
     start = time.perf_counter()
     job = read_checkpoint(work) if (work / CHECKPOINT).exists() else make_job(case)
     (work / FAILURE).unlink(missing_ok=True)
@@ -282,6 +289,8 @@ def _finish(case: Case, job, work: Path, out: Path, start: float, figures: bool)
         from .plotting import history_figure
 
         history_figure(rows, work / "history.png", title=f"{case.name} ({case.model})", droplet=case.geometry.kind == "droplet")
+    # everything is written: from here on a resume has only the rename left to do
     (work / CHECKPOINT).unlink(missing_ok=True)
+    shutil.rmtree(work / PARTS, ignore_errors=True)
     replace_folder(work, out)
     return RunResult(folder=out, history=rows, summary=summary)

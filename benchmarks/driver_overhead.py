@@ -1,0 +1,80 @@
+"""Benchmark: the cost of the crash-safe time loop (:mod:`dropsph.driver`).
+
+For two built-in cases, the same steps are taken twice: by calling the model's step alone, and
+through ``drive`` (a copy of the state before every step, health checks after it, history rows,
+snapshot files, checkpoints every ``run.checkpoint_wall_s``).  Prints one JSON line per case with
+the medians of 3 repeats: ``bare_s``, ``driven_s``, their ``ratio``, ``steps`` and the size and
+write time of one checkpoint.
+
+    python benchmarks/driver_overhead.py [--repeats 3]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import tempfile
+import time
+import tomllib
+from pathlib import Path
+
+from dropsph import cases
+from dropsph.config import set_key, validate
+from dropsph.driver import CHECKPOINT, drive, make_job, write_checkpoint
+
+CASES = {"porous-layer": {"run.t_end_s": 10.0}, "suspension-large-strong": {"run.t_end_s": 0.2}}
+
+
+def _case(name, overrides):
+    data = tomllib.loads(cases.text(name))
+    for k, v in overrides.items():
+        set_key(data, k, v)
+    return validate(data)
+
+
+def bare(case) -> tuple[float, int]:
+    job = make_job(case)
+    t0 = time.perf_counter()
+    for t_out in job.times[1:]:
+        while job.t < t_out - 1e-12 * max(1.0, t_out):
+            job.advance(t_out)
+    return time.perf_counter() - t0, job.steps
+
+
+def driven(case) -> tuple[float, int, float, int]:
+    job = make_job(case)
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        drive(job, Path(tmp))
+        wall = time.perf_counter() - t0
+        t1 = time.perf_counter()
+        write_checkpoint(Path(tmp), job)
+        ck = time.perf_counter() - t1
+        size = (Path(tmp) / CHECKPOINT).stat().st_size
+    return wall, job.steps, ck, size
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--repeats", type=int, default=3)
+    args = ap.parse_args()
+    for name, overrides in CASES.items():
+        case = _case(name, overrides)
+        bare(case.model_copy(update={}))  # compile and warm
+        b, d, ck, size, steps = [], [], [], 0, 0
+        for _ in range(args.repeats):
+            w, steps = bare(case)
+            b.append(w)
+            w, steps2, c, size = driven(case)
+            assert steps2 == steps
+            d.append(w)
+            ck.append(c)
+        print(json.dumps({"benchmark": "driver_overhead", "case": name, "t_end_s": case.run.t_end_s, "steps": steps,
+                          "bare_s": statistics.median(b), "driven_s": statistics.median(d),
+                          "ratio": statistics.median(d) / statistics.median(b),
+                          "checkpoint_write_s": statistics.median(ck), "checkpoint_bytes": size}))
+
+
+if __name__ == "__main__":
+    main()
