@@ -172,3 +172,50 @@ def test_failed_pressure_solve_stops_the_run(tmp_path, run_cli, monkeypatch):
     assert r.returncode == 3
     assert "step 5 " in r.stderr and "Poisson solve did not converge" in r.stderr
     assert read_checkpoint(Path(str(out) + ".partial")).steps == 4
+
+
+@pytest.mark.parametrize("case, overrides", [
+    ("fig1-heatup", {"run.t_end_s": 1.0, "conduction.scheme": "explicit"}),
+    ("fig1-basin", {"run.t_end_s": 10.0}),
+    ("fig1-d2law", {"run.t_end_s": 20.0}),
+])
+def test_fixed_particle_runs_resume_bit_for_bit(tmp_path, monkeypatch, case, overrides):
+    """A run stopped between two steps (an exception after the n-th step, with checkpoints every
+    few steps) and resumed equals the run never stopped."""
+    import dropsph as ds
+    from dropsph.driver import SphJob
+
+    overrides = {**overrides, "run.checkpoint_interval_s": overrides["run.t_end_s"] / 7, "run.snapshot_every": 3}
+    ref = ds.run(case, tmp_path / "ref", overrides, figures=False)
+    total = ref.summary["steps"]
+    advance = SphJob.advance
+    for stop_at in (total // 3, (2 * total) // 3):
+        def stopping(self, t_out):
+            if self.steps == stop_at:
+                raise KeyboardInterrupt  # like a kill: no cleanup, the partial folder stays
+            return advance(self, t_out)
+
+        out = tmp_path / f"stopped-{stop_at}"
+        monkeypatch.setattr(SphJob, "advance", stopping)
+        with pytest.raises(KeyboardInterrupt):
+            ds.run(case, out, overrides, figures=False)
+        monkeypatch.setattr(SphJob, "advance", advance)
+        assert 0 < read_checkpoint(Path(str(out) + ".partial")).steps <= stop_at
+        res = ds.resume_case(out, figures=False)
+        assert (out / "history.csv").read_text() == (tmp_path / "ref" / "history.csv").read_text()
+        assert res.summary["steps"] == total
+        a, b = _final_fields(out), _final_fields(tmp_path / "ref")
+        assert a.keys() == b.keys() and all(np.array_equal(a[k], b[k]) for k in a)
+
+
+def test_results_do_not_depend_on_the_thread_count(tmp_path):
+    histories = []
+    for threads in ("1", "2"):
+        out = tmp_path / f"threads-{threads}"
+        env = {**os.environ, "NUMBA_NUM_THREADS": threads}
+        subprocess.run([sys.executable, "-m", "dropsph.cli", "run", *SUSPENSION, "--set", "run.t_end_s=0.1",
+                        "--out", str(out)], check=True, env=env, capture_output=True)
+        histories.append(((out / "history.csv").read_text(), _final_fields(out)))
+    (h1, f1), (h2, f2) = histories
+    assert h1 == h2
+    assert all(np.array_equal(f1[k], f2[k]) for k in f1)
