@@ -138,3 +138,31 @@ def test_missing_sweep_file(tmp_path, run_cli):
     r = run_cli("sweep", tmp_path / "none.toml", "--out", tmp_path / "out")
     assert r.returncode == 2 and "sweep file not found" in r.stderr
     assert not (tmp_path / "out").exists()
+
+
+def test_sweep_on_a_given_scheduler(tmp_path):
+    from dask.distributed import LocalCluster
+
+    from dropsph.sweep import run_sweep
+
+    sweep = tmp_path / "s.toml"
+    sweep.write_text("""
+base = "porous-layer"
+[set]
+"porous.width_spacings" = 16
+"porous.depth_spacings" = 8
+"porous.gas_spacings" = 4
+"porous.radii_spacings" = [1.5]
+"porous.pitch_large_spacings" = 5
+"porous.pitch_small_spacings" = 4
+"run.t_end_s" = 0.5
+"run.output_interval_s" = 0.1
+[grid]
+"porous.speedup" = [500.0, 1000.0]
+""")
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        lines = []
+        rows = run_sweep(sweep, tmp_path / "out", scheduler=cluster.scheduler_address, log=lines.append)
+    assert [r["status"] for r in rows] == ["ok", "ok"] and len(lines) == 2
+    assert [float(r["porous.speedup"]) for r in rows] == [500.0, 1000.0]
+    assert all((tmp_path / "out" / "runs" / name / "summary.json").exists() for name in ("000", "001"))
