@@ -26,6 +26,16 @@ y = ["porosity", "liquid_mass_fraction"]
 """
 
 
+# a small porous layer (16 x 8 spacings): runs of a few seconds
+SMALL_LAYER = """"porous.width_spacings" = 16
+"porous.depth_spacings" = 8
+"porous.gas_spacings" = 4
+"porous.radii_spacings" = [1.5]
+"porous.pitch_large_spacings" = 5
+"porous.pitch_small_spacings" = 4
+"""
+
+
 def _table(path: Path) -> list[dict]:
     with open(path, newline="") as f:
         return list(csv.DictReader(f))
@@ -89,13 +99,7 @@ def test_failing_run_is_recorded_and_the_others_go_on(tmp_path, run_cli):
     sweep.write_text("""
 base = "porous-layer"
 [set]
-"porous.width_spacings" = 16
-"porous.depth_spacings" = 8
-"porous.gas_spacings" = 4
-"porous.radii_spacings" = [1.5]
-"porous.pitch_large_spacings" = 5
-"porous.pitch_small_spacings" = 4
-"run.t_end_s" = 1.0
+""" + SMALL_LAYER + """"run.t_end_s" = 1.0
 [[runs]]
 "porous.speedup" = 500.0
 [[runs]]
@@ -149,13 +153,7 @@ def test_sweep_on_a_given_scheduler(tmp_path):
     sweep.write_text("""
 base = "porous-layer"
 [set]
-"porous.width_spacings" = 16
-"porous.depth_spacings" = 8
-"porous.gas_spacings" = 4
-"porous.radii_spacings" = [1.5]
-"porous.pitch_large_spacings" = 5
-"porous.pitch_small_spacings" = 4
-"run.t_end_s" = 0.5
+""" + SMALL_LAYER + """"run.t_end_s" = 0.5
 "run.output_interval_s" = 0.1
 [grid]
 "porous.speedup" = [500.0, 1000.0]
