@@ -164,3 +164,24 @@ base = "porous-layer"
     assert [r["status"] for r in rows] == ["ok", "ok"] and len(lines) == 2
     assert [float(r["porous.speedup"]) for r in rows] == [500.0, 1000.0]
     assert all((tmp_path / "out" / "runs" / name / "summary.json").exists() for name in ("000", "001"))
+
+
+def test_sweep_finishes_when_a_worker_dies(tmp_path):
+    sweep = tmp_path / "wetting.toml"
+    sweep.write_text(SWEEP)
+    out = tmp_path / "sweep"
+    cmd = [sys.executable, "-m", "dropsph.cli", "sweep", str(sweep), "--out", str(out), "--workers", "2"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, start_new_session=True)
+    deadline = time.monotonic() + 240
+    while not list(out.glob("runs/*.partial/history.csv")) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    busy = [p.parent.name.removesuffix(".partial") for p in out.glob("runs/*.partial/history.csv")]
+    workers = [c for c in _children(proc.pid) if b"multiprocessing" in Path(f"/proc/{c}/cmdline").read_bytes()]
+    os.kill(workers[0], signal.SIGKILL)
+    log = proc.communicate(timeout=300)[0].decode()
+    assert proc.returncode == 0, log
+    rows = _table(out / "sweep.csv")
+    assert len(rows) == 6 and all(row["status"] == "ok" for row in rows)
+    assert busy and all((out / "runs" / name / "summary.json").exists() for name in busy)
+    again = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert again.returncode == 0 and again.stdout.count("skipped (finished)") == 6
