@@ -58,19 +58,27 @@ def _finished(out: Path) -> list[Path]:
     return sorted(p for p in out.glob("runs/*/summary.json") if not p.parent.name.endswith(".partial"))
 
 
-def test_sweep_survives_a_killed_worker_and_restarts_only_the_missing_runs(tmp_path):
+def _sweep_with_a_killed_worker(tmp_path):
+    """Start the 6-run sweep on 2 workers and SIGKILL one worker once runs are under way;
+    returns the command, the sweep folder, the process and the runs that were under way."""
     sweep = tmp_path / "wetting.toml"
     sweep.write_text(SWEEP)
     out = tmp_path / "sweep"
     cmd = [sys.executable, "-m", "dropsph.cli", "sweep", str(sweep), "--out", str(out), "--workers", "2"]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, start_new_session=True)
     deadline = time.monotonic() + 240
-    # wait for the workers to be busy, then kill one of them mid-sweep
     while not list(out.glob("runs/*.partial/history.csv")) and time.monotonic() < deadline:
         time.sleep(0.05)
+    busy = [p.parent.name.removesuffix(".partial") for p in out.glob("runs/*.partial/history.csv")]
     workers = [c for c in _children(proc.pid) if b"multiprocessing" in Path(f"/proc/{c}/cmdline").read_bytes()]
     assert len(workers) >= 2, "expected two worker processes"
     os.kill(workers[0], signal.SIGKILL)
+    return cmd, out, proc, busy
+
+
+def test_sweep_survives_a_killed_worker_and_restarts_only_the_missing_runs(tmp_path):
+    cmd, out, proc, _ = _sweep_with_a_killed_worker(tmp_path)
+    deadline = time.monotonic() + 240
     # then lose the whole sweep (client, scheduler and workers) once some runs are done
     while len(_finished(out)) < 2 and proc.poll() is None and time.monotonic() < deadline:
         time.sleep(0.05)
@@ -167,17 +175,7 @@ base = "porous-layer"
 
 
 def test_sweep_finishes_when_a_worker_dies(tmp_path):
-    sweep = tmp_path / "wetting.toml"
-    sweep.write_text(SWEEP)
-    out = tmp_path / "sweep"
-    cmd = [sys.executable, "-m", "dropsph.cli", "sweep", str(sweep), "--out", str(out), "--workers", "2"]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, start_new_session=True)
-    deadline = time.monotonic() + 240
-    while not list(out.glob("runs/*.partial/history.csv")) and time.monotonic() < deadline:
-        time.sleep(0.05)
-    busy = [p.parent.name.removesuffix(".partial") for p in out.glob("runs/*.partial/history.csv")]
-    workers = [c for c in _children(proc.pid) if b"multiprocessing" in Path(f"/proc/{c}/cmdline").read_bytes()]
-    os.kill(workers[0], signal.SIGKILL)
+    cmd, out, proc, busy = _sweep_with_a_killed_worker(tmp_path)
     log = proc.communicate(timeout=300)[0].decode()
     assert proc.returncode == 0, log
     rows = _table(out / "sweep.csv")
