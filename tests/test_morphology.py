@@ -74,6 +74,22 @@ def test_flat_surface_tension_is_linear_in_s_and_independent_of_the_slab():
     assert flat_surface_tension(1.0, width_spacings=12) == pytest.approx(a, rel=1e-10)
 
 
+def test_relaxed_slab_surface_tension_converges_as_the_slab_grows():
+    from dropsph.calibrate import relaxed_surface_tension
+
+    small = relaxed_surface_tension(1.0, 8, 12, settle_s=0.2, average_s=0.1)
+    large = relaxed_surface_tension(1.0, 12, 18, settle_s=0.2, average_s=0.1)
+    assert small.sigma_N_m == pytest.approx(large.sigma_N_m, rel=5e-3)
+    assert large.sigma_error_N_m < 5e-3 * large.sigma_N_m
+    # the surface layers relax away from the lattice: a tension well above the lattice value
+    assert large.sigma_N_m > 1.1 * large.lattice_N_m
+    # s sets the time scale sqrt(l0 / s): with the steps, the times and the viscosity scaled by it
+    # the dynamics are the same in units of the model, and sigma is linear in s
+    strong = relaxed_surface_tension(4.0, 8, 12, settle_s=0.1, average_s=0.05, viscosity=2e-3)
+    assert strong.dt_s == pytest.approx(0.5 * small.dt_s)
+    assert strong.sigma_N_m == pytest.approx(4.0 * small.sigma_N_m, rel=1e-6)
+
+
 def test_fixed_particles_stay_in_place():
     from dropsph.flow import FlowModels, FlowSolver
     from dropsph.lattice import box
@@ -138,6 +154,8 @@ def test_calibrate_cli(run_cli):
     sigma = float(r.stdout.split("Kirkwood-Buff, lattice)")[1].split()[0])
     assert sigma == pytest.approx(2 * flat_surface_tension(1.0), rel=1e-5)
     assert run_cli("calibrate", "--s", "-1").returncode == 2
+    r = run_cli("calibrate", "--slab", "3")
+    assert r.returncode == 2 and "--slab" in r.stderr
 
 
 def test_liquid_droplet_dries_at_a_constant_normalised_rate(tmp_path):

@@ -8,6 +8,12 @@ factors, and asks that this parameterisation "be validated intensely".  Three me
   (y_ij^2 - x_ij^2) / r_ij`` for a periodic slab with two surfaces (normal ``y``), ``f`` the pair
   acceleration (positive repels).  Isotropic pressure does not contribute.  Exact for the lattice,
   no dynamics; ``sigma`` is linear in ``s``.
+* :func:`relaxed_surface_tension`: the same mechanical surface tension of a periodic liquid slab
+  that has moved under its own forces (the surface layers relax from the lattice), averaged over
+  time, with the kinetic term of the particles' agitation, ``- sum_i m (v_y^2 - v_x^2) / 2L``.
+  It converges as the slab grows (tested; ``dropsph calibrate --slab``) and with the time step:
+  the particles' agitation grows with the step, so the default step is a quarter of a
+  millisecond at ``s = 1 m s^-2`` (scaled by ``1/sqrt(s)``, the model's time scale).
 * :func:`laplace_surface_tension`: a disc of liquid at rest (cohesion only) is run until it has
   settled; the mean mechanical pressure inside (the projection pressure, the virial pressure
   of the pair forces, ``p_vir,i = (rho_i / 2 dim) sum_j r_ij . f_ij``, and the kinetic pressure of
@@ -44,10 +50,62 @@ def flat_surface_tension(s: float, spacing: float = 0.25e-3, cutoff_spacings: fl
     x = box((0.0, 0.0), (L, thickness_spacings * spacing), spacing)
     cutoff = cutoff_spacings * spacing
     pairs = build_pairs(x, smoothing_length(spacing, cutoff_spacings), Boundaries(periodic=((0, 0.0, L),)))
+    return _slab_tension(x, np.zeros_like(x), pairs, spacing, cutoff, s, density, L)
+
+
+def _slab_tension(x, v, pairs, spacing, cutoff, s, density, L):
+    """Kirkwood-Buff sum of a periodic slab (two surfaces, normal y): pair forces (each pair is
+    listed from both sides, hence 1/2) and the kinetic term."""
     f = pair_force(pairs.r, spacing, cutoff, s)
     w = f * (pairs.xij[:, 1] ** 2 - pairs.xij[:, 0] ** 2) / np.where(pairs.r > 0, pairs.r, np.inf)
     m = density * spacing**2
-    return float(0.5 * m * w.sum() / (2.0 * L))  # 0.5: each pair is listed from both sides
+    u = v - v.mean(axis=0)
+    kinetic = -m * float(np.sum(u[:, 1] ** 2 - u[:, 0] ** 2))
+    return float((0.5 * m * w.sum() + kinetic) / (2.0 * L))
+
+
+@dataclass
+class SlabResult:
+    """``sigma_N_m`` (time mean), ``sigma_error_N_m`` (standard error from 10 blocks of samples),
+    ``lattice_N_m`` (the unrelaxed lattice value, :func:`flat_surface_tension`), ``particles``,
+    ``samples``, ``dt_s`` (largest step)."""
+
+    sigma_N_m: float
+    sigma_error_N_m: float
+    lattice_N_m: float
+    particles: int
+    samples: int
+    dt_s: float
+
+
+def relaxed_surface_tension(s: float, width_spacings: int = 16, thickness_spacings: int = 24, spacing: float = 0.25e-3,
+                            density: float = 998.0, viscosity: float = 1e-3, settle_s: float = 0.3,
+                            average_s: float = 0.3, dt_max: float | None = None,
+                            cutoff_spacings: float = 3.1) -> SlabResult:
+    """Mechanical surface tension [N/m] of a relaxed, periodic liquid slab for the pair strength
+    ``s`` [m s^-2] (2-D; see the module docstring).  ``dt_max`` [s] defaults to
+    ``2.5e-4 / sqrt(s / 1 m s^-2)``; times in s."""
+    if not (s > 0 and width_spacings >= 4 and thickness_spacings >= 4):
+        raise ValueError("s must be > 0 and the slab at least 4 x 4 spacings")
+    dt_max = 2.5e-4 / np.sqrt(s) if dt_max is None else dt_max
+    L = width_spacings * spacing
+    x = box((0.0, 0.0), (L, thickness_spacings * spacing), spacing)
+    p = Particles.from_arrays(x, Phase.LIQUID, spacing, 300.0, density)
+    solver = FlowSolver(p, FlowModels(density=density, viscosity=viscosity, cohesion=strength_table(s),
+                                      cutoff_spacings=cutoff_spacings), Boundaries(periodic=((0, 0.0, L),)))
+    cutoff = cutoff_spacings * spacing
+    samples = []
+    while solver.t < settle_s + average_s:
+        solver.step(min(dt_max, solver.stable_dt()))
+        solver.p.x[:, 0] = np.mod(solver.p.x[:, 0], L)  # back into the periodic cell
+        if solver.t >= settle_s:
+            pairs = solver._pairs_at(solver.p.x, solver._active())
+            samples.append(_slab_tension(solver.p.x, solver.p.v, pairs, spacing, cutoff, s, density, L))
+    sig = np.array(samples)
+    blocks = np.array([b.mean() for b in np.array_split(sig, 10) if b.size])
+    error = float(blocks.std(ddof=1) / np.sqrt(blocks.size)) if blocks.size > 1 else float("nan")
+    return SlabResult(float(sig.mean()), error, flat_surface_tension(s, spacing, cutoff_spacings, density), p.n,
+                      len(samples), float(dt_max))
 
 
 def virial_pressure(solver: FlowSolver) -> np.ndarray:

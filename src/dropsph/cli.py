@@ -127,13 +127,19 @@ def _cmd_figure(args) -> int:
 
 
 def _cmd_calibrate(args) -> int:
-    from .calibrate import contact_angle, flat_surface_tension, laplace_surface_tension
+    from .calibrate import contact_angle, flat_surface_tension, laplace_surface_tension, relaxed_surface_tension
 
     if args.s <= 0:
         raise CaseError(f"--s: must be > 0 m/s^2, got {args.s}")
     sigma = flat_surface_tension(args.s, args.spacing)
     print(f"pair strength s = {args.s:g} m/s^2, spacing {args.spacing:g} m, cut-off 3.1 spacings")
     print(f"flat-surface tension (Kirkwood-Buff, lattice)   {sigma:.6g} N/m")
+    for w in _floats(args.slab, "--slab"):
+        if w < 4 or w != int(w):
+            raise CaseError(f"--slab: widths must be whole numbers of spacings >= 4, got {w:g}")
+        res = relaxed_surface_tension(args.s, int(w), int(round(1.5 * w)), args.spacing)
+        print(f"relaxed slab {int(w)} x {int(round(1.5 * w))} spacings ({res.particles} particles, steps <= "
+              f"{res.dt_s:.3g} s): sigma = {res.sigma_N_m:.5g} ± {res.sigma_error_N_m:.2g} N/m")
     for r in _floats(args.laplace, "--laplace"):
         if args.average <= 0:
             raise CaseError(f"--average: must be > 0 s, got {args.average}")
@@ -307,6 +313,7 @@ def main(argv=None) -> int:
     p = sub.add_parser("calibrate", help="surface tension and contact angle of the pair force (eq 22)")
     p.add_argument("--s", type=float, default=1.0, help="pair strength s, m/s^2 (default 1)")
     p.add_argument("--spacing", type=float, default=0.25e-3, help="particle spacing, m")
+    p.add_argument("--slab", help="widths in spacings of relaxed periodic slabs (thickness 1.5 x width), e.g. 8,16,32")
     p.add_argument("--laplace", help="disc radii in spacings for the Laplace-pressure measurement, e.g. 8,12,16")
     p.add_argument("--average", type=float, default=0.15, help="averaging time of the Laplace measurement, s")
     p.add_argument("--contact-angle", help="liquid-solid factors for sessile-drop contact angles, e.g. 0.5,0.9")
