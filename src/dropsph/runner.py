@@ -22,8 +22,8 @@ from . import __version__
 from .analysis import evaporation_constant, heatup_time
 from .config import Case, CaseError, load, resolve, set_key, to_toml, validate
 from .crust1d import CrustDroplet
-from .driver import CHECKPOINT, FAILURE, PARTS, SnapshotParts, drive, make_job, read_checkpoint
-from .io import SnapshotWriter, read_history, replace_folder, write_history, write_json, write_xdmf
+from .driver import CHECKPOINT, FAILURE, PARTS, HistoryLog, SnapshotParts, drive, make_job, read_checkpoint
+from .io import SnapshotWriter, read_history, replace_folder, write_json, write_xdmf
 from .reference1d import quasi_steady
 from .scenarios import build_reference, liquid_properties, transfer_law
 
@@ -266,7 +266,7 @@ def _finish(case: Case, job, work: Path, out: Path, start: float, figures: bool)
         rows, info = run_reference(case, work)
         summary = summarise(case, rows)
         summary.update(info)
-    write_history(work / "history.csv", rows)
+    HistoryLog(work / "history.csv").rewrite(rows)  # atomic: a kill here leaves the old rows whole
     summary["wall_s"] = time.perf_counter() - start
     write_json(work / "summary.json", summary)
     if (work / "snapshots.h5").exists():
