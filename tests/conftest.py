@@ -1,7 +1,6 @@
 import contextlib
 import io
 import subprocess
-import sys
 import traceback
 
 import numpy as np

@@ -229,10 +229,10 @@ def _cmd_movie(args) -> int:
 
 
 def _cmd_sweep(args) -> int:
-    from .sweep import run_sweep
+    from .sweep import run_sweep, sweep_folder
 
     rows = run_sweep(args.sweep, args.out, scheduler=args.scheduler, workers=args.workers)
-    out = Path(args.out) if args.out else Path("sweeps") / Path(args.sweep).stem
+    out = sweep_folder(args.sweep, args.out)
     failed = [r for r in rows if r["status"] != "ok"]
     print(f"{len(rows) - len(failed)} of {len(rows)} runs finished; table: {out / 'sweep.csv'}")
     if (out / "sweep.png").exists():

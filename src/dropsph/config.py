@@ -6,6 +6,7 @@ Keys carry their SI unit in the name (``_K``, ``_m``, ``_s``, ``_Pa``, ...).
 
 from __future__ import annotations
 
+import copy
 import tomllib
 from pathlib import Path
 from typing import Literal, Optional
@@ -286,6 +287,15 @@ def set_key(data: dict, key: str, value) -> dict:
         node = nxt
     node[parts[-1]] = value
     return data
+
+
+def with_overrides(data: dict, overrides: dict) -> "Case":
+    """The validated case of the case dict ``data`` with the dotted-key ``overrides`` applied
+    (``{"gas.temperature_K": 350.0}``); ``data`` itself is left as it is."""
+    data = copy.deepcopy(data)
+    for key, value in overrides.items():
+        set_key(data, key, value)
+    return validate(data)
 
 
 def resolve(spec: str) -> dict:

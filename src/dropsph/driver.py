@@ -42,6 +42,7 @@ import numpy as np
 
 from . import __version__
 from .config import Case, CaseError, to_toml
+from .particles import Phase
 
 CHECKPOINT = "checkpoint.h5"
 PARTS = "snapshots.parts"
@@ -171,16 +172,15 @@ class HistoryLog:
         write_history(tmp, rows)
         os.replace(tmp, self.path)
 
-    def append(self, rows: list[dict]) -> None:
-        """Add ``rows[-1]`` (the first row writes the header)."""
+    def add(self, row: dict, previous: list[dict]) -> None:
+        """Add ``row`` after the ``previous`` rows (the first row writes the header)."""
         from .io import HISTORY_COLUMNS, _fmt
 
-        if len(rows) == 1:
-            self.rewrite(rows)
+        if not previous:
+            self.rewrite([row])
             return
-        first = rows[0]
-        cols = HISTORY_COLUMNS + [k for k in first if k not in HISTORY_COLUMNS]
-        line = ",".join(_fmt(rows[-1].get(c, float("nan"))) for c in cols) + "\n"
+        cols = HISTORY_COLUMNS + [k for k in previous[0] if k not in HISTORY_COLUMNS]
+        line = ",".join(_fmt(row.get(c, float("nan"))) for c in cols) + "\n"
         with open(self.path, "a") as f:
             f.write(line)
 
@@ -234,9 +234,13 @@ class Job:
     def positions(self):
         return None
 
-    def _fixed_or(self, limit: float, t_out: float) -> float:
+    def _step_towards(self, limit: float, t_out: float) -> tuple[float, float]:
+        """One step of the stability ``limit`` [s] (or ``numerics.dt_fixed_s``), cut at ``t_out``."""
+        wanted = t_out - self.t
         fixed = self.case.numerics.dt_fixed_s
-        return min(fixed if fixed > 0 else limit, t_out - self.t)
+        dt = min(fixed if fixed > 0 else limit, wanted)
+        self.model.step(dt)
+        return dt, wanted
 
 
 def _grown_box(x: np.ndarray, factor: float) -> tuple[np.ndarray, np.ndarray]:
@@ -257,9 +261,7 @@ class SphJob(Job):
         self.model = build_sph(case)
 
     def advance(self, t_out):
-        dt = self._fixed_or(self.model.stable_dt(), t_out)
-        self.model.step(dt)
-        return dt, t_out - (self.model.t - dt)
+        return self._step_towards(self.model.stable_dt(), t_out)
 
     def observe(self):
         return self.model.observe()
@@ -300,9 +302,7 @@ class SuspensionJob(Job):
         self.domain = _grown_box(self.model.p.x, 20.0)  # no walls: only a particle flung far out
 
     def advance(self, t_out):
-        dt = self._fixed_or(min(self.case.numerics.dt_max_s, self.model.stable_dt()), t_out)
-        self.model.step(dt)
-        return dt, t_out - (self.model.t - dt)
+        return self._step_towards(min(self.case.numerics.dt_max_s, self.model.stable_dt()), t_out)
 
     def observe(self):
         return self.obs.observe()
@@ -345,7 +345,7 @@ class PorousJob(Job):
                                   move_gas=po.move_gas)
         if case.numerics.dt_fixed_s > 0:
             self.model.dt_max = case.numerics.dt_fixed_s
-        self.initial_liquid = self.model.phase == 0
+        self.initial_liquid = self.model.phase == Phase.LIQUID
         self.start = self.model.balance()
         self.domain = _grown_box(self.layer.x, 0.1)
 
@@ -427,16 +427,15 @@ def _vec(v) -> str:
     return "(" + ", ".join(f"{c:.3g}" for c in v) + ")"
 
 
-def _record(job: Job, folder: Path, history: HistoryLog, parts: SnapshotParts, last: bool) -> None:
+def _record(job: Job, history: HistoryLog, parts: SnapshotParts, last: bool) -> None:
     row = job.observe()
-    rows = job.rows + [row]
-    history.append(rows)
-    index = len(rows) - 1
-    stop = job.stop(row) if index > 0 else False
+    history.add(row, job.rows)
+    index = len(job.rows)
+    stop = index > 0 and job.stop(row)
     if index % job.case.run.snapshot_every == 0 or last or stop:
         parts.write(job.snapshots, job.t, job.fields())
         job.snapshots += 1
-    job.rows = rows
+    job.rows.append(row)
     if stop:
         job.done = True
 
@@ -464,7 +463,7 @@ def drive(job: Job, folder: Path, progress=None) -> Job:
     history, parts = HistoryLog(folder / "history.csv"), SnapshotParts(folder)
     if not job.rows:
         parts.truncate(0)  # a run started again from the beginning
-        _record(job, folder, history, parts, last=False)
+        _record(job, history, parts, last=False)
     else:
         history.rewrite(job.rows)
         parts.truncate(job.snapshots)
@@ -495,7 +494,7 @@ def drive(job: Job, folder: Path, progress=None) -> Job:
                     run.checkpoint_interval_s > 0 and job.t - sim_last >= run.checkpoint_interval_s * (1 - 1e-9)):
                 write_checkpoint(folder, job)
                 wall_last, sim_last = now, job.t
-        _record(job, folder, history, parts, last=job.k == len(job.times) - 1)
+        _record(job, history, parts, last=job.k == len(job.times) - 1)
         job.k += 1
     job.done = True
     return job

@@ -20,7 +20,7 @@ import numpy as np
 
 from . import __version__
 from .analysis import evaporation_constant, heatup_time
-from .config import Case, CaseError, load, resolve, set_key, to_toml, validate
+from .config import Case, CaseError, load, resolve, to_toml, validate, with_overrides
 from .crust1d import CrustDroplet
 from .driver import CHECKPOINT, FAILURE, PARTS, HistoryLog, SnapshotParts, drive, make_job, read_checkpoint
 from .io import SnapshotWriter, read_history, replace_folder, write_json, write_xdmf
@@ -158,28 +158,21 @@ def summarise(case: Case, rows: list[dict]) -> dict:
 def load_case(spec: str | Path, overrides: dict | None = None) -> Case:
     """A built-in case name or a case file, with ``overrides`` (``{"gas.temperature_K": 350.0}``),
     validated as by the command line; :class:`~dropsph.config.CaseError` names a bad key."""
-    data = resolve(str(spec))
-    for key, value in (overrides or {}).items():
-        set_key(data, key, value)
-    return validate(data)
+    return with_overrides(resolve(str(spec)), overrides or {})
 
 
 def run(spec: str | Path | Case, out: str | Path | None = None, overrides: dict | None = None,
         progress: bool = False, figures: bool = True) -> RunResult:
     """Run a built-in case, a case file or a :class:`~dropsph.config.Case` (with ``overrides``)
-    into ``out`` (default ``runs/<name>-<model>``), as ``dropsph run`` does."""
-    case = _override(spec, overrides or {}) if isinstance(spec, Case) else load_case(spec, overrides)
+    into ``out`` (default ``runs/<name>-<model>``), as ``dropsph run`` does.  A given Case is
+    validated again as a whole (a section changed on its own is checked alone; the checks across
+    sections run here)."""
+    if isinstance(spec, Case):
+        case = with_overrides(spec.model_dump(exclude_none=True), overrides or {})
+    else:
+        case = load_case(spec, overrides)
     out = Path(out) if out is not None else Path("runs") / f"{case.name}-{case.model}"
     return run_case(case, out, progress=progress, figures=figures)
-
-
-def _override(case: Case, overrides: dict) -> Case:
-    """``case`` with ``overrides``, validated again as a whole (a section changed on its own is
-    checked alone; the checks across sections run here)."""
-    data = case.model_dump(exclude_none=True)
-    for key, value in overrides.items():
-        set_key(data, key, value)
-    return validate(data)
 
 
 def partial_folder(out: str | Path) -> Path:

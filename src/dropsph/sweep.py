@@ -36,7 +36,7 @@ from typing import Any
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
-from .config import CaseError, resolve, set_key, to_toml, validate
+from .config import CaseError, resolve, to_toml, with_overrides
 
 PREFERRED_OUTPUTS = ("porosity", "mean_cluster_size", "liquid_mass_fraction", "first_period_end_s",
                      "drying_rate_early_kg_s", "front_depth_large_pores_m", "evaporation_constant_m2_s",
@@ -99,13 +99,11 @@ def resolve_cases(spec: SweepSpec, folder: Path) -> list[tuple[dict, Any]]:
     base = spec.base
     if base.endswith(".toml") and not Path(base).is_absolute():
         base = str(folder / base)
+    data = resolve(base)
     out = []
     for i, params in enumerate(expand(spec)):
-        data = resolve(base)
         try:
-            for key, value in {**spec.set, **params}.items():
-                set_key(data, key, value)
-            case = validate(data)
+            case = with_overrides(data, {**spec.set, **params})
         except CaseError as err:
             desc = ", ".join(f"{k}={v!r}" for k, v in params.items())
             raise CaseError(f"run {i} ({desc}): {err}") from None
@@ -145,6 +143,11 @@ def run_one(case_data: dict, folder: str) -> dict:
         return {"status": "failed", "summary": {}, "error": f"{type(err).__name__}: {message}", "skipped": False}
 
 
+def sweep_folder(path: str | Path, out: str | Path | None = None) -> Path:
+    """Where the sweep of file ``path`` writes: ``out``, or ``sweeps/<file stem>``."""
+    return Path(out) if out else Path("sweeps") / Path(path).stem
+
+
 def _cluster(scheduler: str | None, workers: int):
     from dask.distributed import Client, LocalCluster
 
@@ -167,7 +170,7 @@ def run_sweep(path: str | Path, out: str | Path | None = None, scheduler: str | 
     if workers < 1:
         raise CaseError(f"--workers: must be >= 1, got {workers}")
     runs = resolve_cases(spec, folder)
-    out = Path(out) if out else Path("sweeps") / Path(path).stem
+    out = sweep_folder(path, out)
     (out / "runs").mkdir(parents=True, exist_ok=True)
     (out / "sweep.toml").write_text(Path(path).read_text())
     results: dict[int, dict] = {}
