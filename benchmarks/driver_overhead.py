@@ -1,8 +1,9 @@
-"""Benchmark: the cost of the crash-safe time loop (:mod:`dropsph.driver`).
+"""Benchmark: the cost of the crash-safe time loop (:mod:`dropsph.loop`).
 
-For two built-in cases, the same steps are taken twice: by calling the model's step alone, and
-through ``drive`` (a copy of the state before every step, health checks after it, history rows,
-snapshot files, checkpoints every ``run.checkpoint_wall_s``).  Prints one JSON line per case with
+For two built-in cases, the same steps are taken twice: by calling the job's step alone, and
+through ``drive`` into a run folder (the state pickled at the start of every output interval,
+health checks after every step, history rows, snapshot files, checkpoints every
+``run.checkpoint_wall_s``).  Prints one JSON line per case with
 the medians of 3 repeats: ``bare_s``, ``driven_s``, their ``ratio``, ``steps`` and the size and
 write time of one checkpoint.
 
@@ -16,21 +17,17 @@ import json
 import statistics
 import tempfile
 import time
-import tomllib
 from pathlib import Path
 
-from dropsph import cases
-from dropsph.config import set_key, validate
-from dropsph.driver import CHECKPOINT, drive, make_job, write_checkpoint
+from dropsph.loop import drive
+from dropsph.run_folder import CHECKPOINT, RunFolder, write_checkpoint
+from dropsph.scenarios import builtin_case, case_toml, scenario_of
 
-CASES = {"porous-layer": {"run.t_end_s": 10.0}, "suspension-large-strong": {"run.t_end_s": 0.2}}
+CASES = {"porous-layer": ("run.t_end_s=10.0",), "suspension-large-strong": ("run.t_end_s=0.2",)}
 
 
-def _case(name, overrides):
-    data = tomllib.loads(cases.text(name))
-    for k, v in overrides.items():
-        set_key(data, k, v)
-    return validate(data)
+def make_job(case):
+    return scenario_of(case).job(case)
 
 
 def bare(case) -> tuple[float, int]:
@@ -46,10 +43,11 @@ def driven(case) -> tuple[float, int, float, int]:
     job = make_job(case)
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
-        drive(job, Path(tmp))
+        folder = RunFolder.create(Path(tmp) / "run", case_toml(case), wall_s=case.run.checkpoint_wall_s)
+        drive(job, folder)
         wall = time.perf_counter() - t0
         t1 = time.perf_counter()
-        write_checkpoint(Path(tmp), job)
+        write_checkpoint(Path(tmp), job, case_toml(case))
         ck = time.perf_counter() - t1
         size = (Path(tmp) / CHECKPOINT).stat().st_size
     return wall, job.steps, ck, size
@@ -60,7 +58,7 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=3)
     args = ap.parse_args()
     for name, overrides in CASES.items():
-        case = _case(name, overrides)
+        case = builtin_case(name, overrides)
         bare(case.model_copy(update={}))  # compile and warm
         b, d, ck, size, steps = [], [], [], 0, 0
         for _ in range(args.repeats):

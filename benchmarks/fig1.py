@@ -14,25 +14,20 @@ import subprocess
 import sys
 import tempfile
 import time
-import tomllib
 
-from dropsph import cases
-from dropsph.config import apply_override, validate
-from dropsph.scenarios import build_sph
+from dropsph.scenarios import DROPLET, builtin_case
 
 
 def step_rate(ppr: float, scheme: str, steps: int, repeats: int) -> dict:
-    data = tomllib.loads(cases.text("fig1-heatup"))
-    apply_override(data, f"geometry.particles_per_radius={ppr}")
-    apply_override(data, f"conduction.scheme='{scheme}'")
-    sim = build_sph(validate(data))
+    case = builtin_case("fig1-heatup", (f"geometry.particles_per_radius={ppr}", f"conduction.scheme='{scheme}'"))
+    sim = DROPLET.simulation(case)
     for _ in range(3):  # compile and warm up
-        sim.step(sim.stable_dt())
+        sim.step(min(case.numerics.dt_max_s, sim.stable_dt()))
     times = []
     for _ in range(repeats):
         t0 = time.perf_counter()
         for _ in range(steps):
-            sim.step(sim.stable_dt())
+            sim.step(min(case.numerics.dt_max_s, sim.stable_dt()))
         times.append(time.perf_counter() - t0)
     med = statistics.median(times)
     return {"benchmark": "heat_mass_step_3d", "scheme": scheme, "particles_per_radius": ppr,

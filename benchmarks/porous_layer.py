@@ -12,13 +12,9 @@ import json
 import time
 
 import numpy as np
-import tomllib
 
-from dropsph import cases
-from dropsph.config import validate
-from dropsph.porous import run_porous_layer
-from dropsph.properties import water_liquid
-from dropsph.runner import porous_layer_of
+from dropsph.loop import drive
+from dropsph.scenarios import POROUS_LAYER, builtin_case
 
 
 def main() -> None:
@@ -26,16 +22,15 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=1)
     ap.add_argument("--t-end", type=float, default=None)
     args = ap.parse_args()
-    case = validate(tomllib.loads(cases.text("porous-layer")))
-    po, T = case.porous, case.initial.temperature_K
-    t_end = args.t_end or case.run.t_end_s
+    t_end = args.t_end or builtin_case("porous-layer").run.t_end_s
+    case = builtin_case("porous-layer", (f"run.t_end_s={t_end!r}",))
     walls, steps, n = [], 0, 0
     for _ in range(args.repeat):
-        layer = porous_layer_of(case)
+        job = POROUS_LAYER.job(case)  # stepped in memory by the loop, with its history rows
         t0 = time.perf_counter()
-        _, d = run_porous_layer(layer, T, 0.0, water_liquid(T).density / po.speedup, t_end, case.run.output_interval_s)
+        drive(job)
         walls.append(time.perf_counter() - t0)
-        steps, n = d.steps, len(layer.x)
+        steps, n = job.steps, len(job.layer.x)
     wall = float(np.median(walls))
     print(json.dumps({"benchmark": "porous_layer", "t_end_s": t_end, "wall_s": wall, "wall_s_all": walls,
                       "steps": steps, "particles": n, "particle_steps_per_s": n * steps / wall}))

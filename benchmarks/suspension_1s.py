@@ -15,12 +15,9 @@ import argparse
 import json
 import time
 
-import tomllib
-
-from dropsph import cases
-from dropsph.config import apply_override, validate
 from dropsph.physics import projection
-from dropsph.suspension_run import build_suspension
+from dropsph.scenarios import builtin_case
+from dropsph.scenarios.suspension import build_suspension
 
 
 def main() -> None:
@@ -29,10 +26,7 @@ def main() -> None:
     ap.add_argument("--case", default="suspension-large-strong")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a case key")
     args = ap.parse_args()
-    data = tomllib.loads(cases.text(args.case))
-    for o in args.set:
-        apply_override(data, o)
-    case = validate(data)
+    case = builtin_case(args.case, args.set)
     solver = build_suspension(case)
     dt_max = case.numerics.dt_max_s
     n = solver.p.n

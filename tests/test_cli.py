@@ -4,7 +4,7 @@ import h5py
 import pytest
 
 from dropsph.cli import main
-from dropsph.io import read_history
+from dropsph.run_folder import read_history
 
 
 def test_version_and_cases(capsys):
@@ -68,7 +68,7 @@ def test_wrong_type_and_range_in_case_file_name_the_key_and_the_range(tmp_path, 
     case = tmp_path / "bad.toml"
     for text, message in (('[gas]\ntemperature_K = "warm"\n', "gas.temperature_K: Input should be a valid number"),
                           ('[gas]\nrelative_humidity = 1.2\n', "gas.relative_humidity: Input should be less than or equal to 1"),
-                          ('[geometry]\nkind = "cube"\n', "geometry.kind: Input should be 'droplet', 'basin'"),
+                          ('[geometry]\nkind = "cube"\n', "geometry.kind: unknown kind 'cube' (available: droplet, basin"),
                           ('gas = 3\n', "gas: Input should be a valid dictionary"),
                           ('[gas\n', "not valid TOML")):
         case.write_text(text)
@@ -82,7 +82,7 @@ def test_python_api_rejects_bad_input_naming_the_key(tmp_path):
     import numpy as np
 
     import dropsph as ds
-    from dropsph.flow import FlowModels
+    from dropsph.isph import FlowModels
 
     for overrides, key in (({"gas.relative_humidity": 2.0}, "gas.relative_humidity"),
                            ({"geometry.colour": 1}, "geometry.colour"),
@@ -141,10 +141,10 @@ def test_run_writes_the_output_contract(tmp_path):
 def test_case_reference_doc_is_current():
     from pathlib import Path
 
-    from dropsph.config import reference_markdown
+    from dropsph.scenarios import reference
 
     doc = Path(__file__).parent.parent / "docs" / "cases.md"
-    assert doc.read_text() == reference_markdown(), "regenerate: dropsph cases --reference > docs/cases.md"
+    assert doc.read_text() == reference(), "regenerate: dropsph cases --reference > docs/cases.md"
 
 
 def test_the_installed_command_runs():

@@ -73,7 +73,7 @@ def test_crust_case_runs_and_takes_an_rve_record(run_cli, tmp_path):
     assert r.returncode == 0, r.stderr
     s = json.loads((out / "summary.json").read_text())
     assert s["crust_time_s"] < s["drying_time_s"] and s["D_eff_over_D"] == 0.3
-    from dropsph.io import read_history
+    from dropsph.run_folder import read_history
 
     h = read_history(out / "history.csv")
     assert set(np.unique(h["period"])) == {1.0, 2.0}
@@ -88,7 +88,7 @@ def test_crust_case_runs_and_takes_an_rve_record(run_cli, tmp_path):
 
 
 @pytest.mark.parametrize("overrides, message", [
-    (("model='sph'",), "needs model = 'reference1d'"),
+    (("model='sph'",), "model: a 'crust-droplet' case runs with 'reference1d' only"),
     (("crust.threshold=0.05",), "crust.threshold"),
     (("crust.D_eff_over_D=0",), "crust.D_eff_over_D"),
     (("crust.rve='missing.json'",), "crust.rve: no such file"),

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from dropsph import Boundaries, Particles, Phase, lattice
-from dropsph.flow import FlowModels, FlowSolver
+from dropsph.isph import FlowModels, FlowSolver
 from dropsph.kernels import smoothing_length
 from dropsph.neighbours import build_pairs
 from dropsph.physics.evaporation import ScaledEvaporation, scaled_flux
@@ -47,7 +47,7 @@ def test_liquid_under_a_solid_crust_does_not_evaporate():
 
 
 def test_suspension_droplet_dries_with_rigid_solids():
-    from dropsph.suspension import suspension_droplet
+    from dropsph.scenarios.suspension import suspension_droplet
 
     solver = suspension_droplet(radius_spacings=10.0, solid_diameter_spacings=3.0, solid_pitch_spacings=5.0)
     p = solver.p

@@ -9,7 +9,7 @@ from dropsph.calibrate import flat_surface_tension
 from dropsph.lattice import ball
 from dropsph.morphology import pore_structure, solid_clusters, surface_solid_fraction
 from dropsph.particles import Phase
-from dropsph.suspension_run import first_period_end
+from dropsph.scenarios.suspension import first_period_end
 
 L0 = 0.25e-3
 
@@ -91,7 +91,7 @@ def test_relaxed_slab_surface_tension_converges_as_the_slab_grows():
 
 
 def test_fixed_particles_stay_in_place():
-    from dropsph.flow import FlowModels, FlowSolver
+    from dropsph.isph import FlowModels, FlowSolver
     from dropsph.lattice import box
     from dropsph.particles import Particles
     from dropsph.physics.pairwise import strength_table
@@ -111,7 +111,7 @@ def test_fixed_particles_stay_in_place():
 
 
 def test_suspension_run_writes_morphology(short_run):
-    from dropsph.io import read_history
+    from dropsph.run_folder import read_history
 
     s = json.loads((short_run / "summary.json").read_text())
     for key in ("porosity", "mean_pore_size_m", "solid_cluster_count", "mean_cluster_size", "surface_solid_fraction",
@@ -161,17 +161,12 @@ def test_calibrate_cli(run_cli):
 def test_liquid_droplet_dries_at_a_constant_normalised_rate(tmp_path):
     """With liquid all over its surface the drying rate follows the droplet's perimeter: the
     normalised rate stays constant (the falling rate with solids is checked in ``make validate``)."""
-    import tomllib
-
-    from dropsph import cases
-    from dropsph.config import apply_override, validate
     from dropsph.runner import run_case
+    from dropsph.scenarios import builtin_case
 
-    data = tomllib.loads(cases.text("suspension-large-strong"))
-    for o in ("geometry.radius_m=2.5e-3", "geometry.solid_pitch_spacings=40", "run.t_end_s=0.5",
-              "run.output_interval_s=0.05"):
-        apply_override(data, o)
-    res = run_case(validate(data), tmp_path / "liquid", figures=False)
+    case = builtin_case("suspension-large-strong", ("geometry.radius_m=2.5e-3", "geometry.solid_pitch_spacings=40",
+                                                    "run.t_end_s=0.5", "run.output_interval_s=0.05"))
+    res = run_case(case, tmp_path / "liquid", figures=False)
     rate = np.array([r["normalised_drying_rate"] for r in res.history if r["t_s"] >= 0.1])
     assert res.history[-1]["liquid_mass_fraction"] < 0.8
     assert np.all(rate > 0.9)
@@ -180,7 +175,7 @@ def test_liquid_droplet_dries_at_a_constant_normalised_rate(tmp_path):
 
 def test_virial_pressure_is_negative_for_attraction_and_positive_for_repulsion():
     from dropsph.calibrate import virial_pressure
-    from dropsph.flow import FlowModels, FlowSolver
+    from dropsph.isph import FlowModels, FlowSolver
     from dropsph.particles import Particles
     from dropsph.physics.pairwise import strength_table
 

@@ -4,7 +4,7 @@ import pytest
 from dropsph.lattice import box
 from dropsph.neighbours import Boundaries
 from dropsph.particles import Phase
-from dropsph.porous import FIXED_GAS, VapourDrying
+from dropsph.porous import VapourDrying
 from dropsph.rve import reservoir_offset
 
 L0 = 0.25e-3
@@ -13,8 +13,13 @@ L0 = 0.25e-3
 def channel(width=4, liquid=40, gap=4, top=3, rho=2.0, T=293.15):
     x = box((0, 0), (width * L0, (liquid + gap + top) * L0), L0)
     y = x[:, 1]
-    ph = np.where(y < liquid * L0, Phase.LIQUID, np.where(y < (liquid + gap) * L0, Phase.GAS, FIXED_GAS))
+    ph = np.where(y < liquid * L0, Phase.LIQUID, np.where(y < (liquid + gap) * L0, Phase.GAS, Phase.FIXED_GAS))
     return VapourDrying(x, ph, L0, T, 0.0, rho, Boundaries(periodic=((0, 0.0, width * L0),)))
+
+
+def _step(s):
+    """One step of the model's own limit (the loop's policy without a fixed step)."""
+    s.step(min(s.stable_dt(), s.event_dt()))
 
 
 def test_receding_front_in_a_channel_follows_the_quasi_steady_stefan_solution():
@@ -22,7 +27,7 @@ def test_receding_front_in_a_channel_follows_the_quasi_steady_stefan_solution():
     b0 = s.balance()
     t, depth = [], []
     while s.t < 30.0:
-        s.step()
+        _step(s)
         if s.steps % 1000 == 0:
             t.append(s.t)
             depth.append((b0.liquid - s.balance().liquid) / (2.0 * 4 * L0))  # front depth from the water lost
@@ -52,7 +57,7 @@ def test_conversion_to_gas_conserves_water():
     s = channel(liquid=3, gap=3, rho=0.05)
     b0 = s.balance()
     while np.any(s.phase == Phase.LIQUID) and s.steps < 200000:
-        s.step()
+        _step(s)
     assert not np.any(s.phase == Phase.LIQUID)
     b = s.balance()
     assert b.liquid == 0.0 and b.left > 0.0
@@ -76,7 +81,7 @@ SMALL = ("--set", "porous.width_spacings=16", "--set", "porous.depth_spacings=12
 def test_porous_layer_run_writes_its_numbers(run_cli, tmp_path):
     import json
 
-    from dropsph.io import read_history
+    from dropsph.run_folder import read_history
 
     out = tmp_path / "run"
     r = run_cli("run", "porous-layer", "--out", str(out), "--quiet", *SMALL)
@@ -116,7 +121,7 @@ def test_gas_moved_with_wcsph_stays_at_rest_and_dries_the_same():
     for move in (False, True):
         d = VapourDrying(layer.x, layer.phase, L0, 293.15, 0.0, 0.05, move_gas=move)
         while d.t < 0.5:
-            d.step()
+            _step(d)
         runs.append(d)
     fixed, moving = runs
     assert np.sum(moving.phase == Phase.GAS) > np.sum(layer.phase == Phase.GAS)  # liquid has turned into gas

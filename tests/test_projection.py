@@ -2,12 +2,12 @@ import numpy as np
 import pytest
 
 from dropsph import Particles, Phase, lattice
-from dropsph.flow import FlowModels, FlowSolver
+from dropsph.isph import FlowModels, FlowSolver
 from dropsph.kernels import smoothing_length
 from dropsph.neighbours import build_pairs
 from dropsph.operators import density_summation
-from dropsph.physics.projection import (PressureSolver, divergence, exact_projection_matrix, free_surface,
-                                        ppe_matrix, pressure_acceleration)
+from dropsph.physics.momentum import pressure_acceleration
+from dropsph.physics.projection import PressureSolver, divergence, exact_projection_matrix, free_surface, ppe_matrix
 
 L0 = 0.25e-3
 RHO = 998.0

@@ -1,4 +1,4 @@
-"""Checkpoints, restart after SIGKILL, and numerical failures (dropsph.driver)."""
+"""Checkpoints, restart after SIGKILL, and numerical failures (dropsph.loop, dropsph.run_folder)."""
 
 import os
 import signal
@@ -11,7 +11,7 @@ import h5py
 import numpy as np
 import pytest
 
-from dropsph.driver import read_checkpoint
+from dropsph.run_folder import read_checkpoint
 
 # a 0.3 s suspension run (316 particles, about 200 steps) with a checkpoint every 0.05 s of wall time
 SUSPENSION = ["suspension-small-weak", "--quiet", "--set", "run.t_end_s=0.3", "--set", "geometry.radius_m=2.5e-3",
@@ -183,7 +183,7 @@ def test_fixed_particle_runs_resume_bit_for_bit(tmp_path, monkeypatch, case, ove
     """A run stopped between two steps (an exception after the n-th step, with checkpoints every
     few steps) and resumed equals the run never stopped."""
     import dropsph as ds
-    from dropsph.driver import SphJob
+    from dropsph.scenarios.fixed_particles import FixedParticleJob as SphJob
 
     overrides = {**overrides, "run.checkpoint_interval_s": overrides["run.t_end_s"] / 7, "run.snapshot_every": 3}
     ref = ds.run(case, tmp_path / "ref", overrides, figures=False)

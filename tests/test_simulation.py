@@ -124,8 +124,7 @@ def test_conduction_rate_vanishes_for_uniform_temperature():
 def test_fickian_diffusion_conserves_and_matches_erf():
     from scipy.special import erf
 
-    from dropsph.operators import lattice_laplacian_factor
-    from dropsph.physics.diffusion import fickian_rate
+    from dropsph.operators import diffusion_rate, lattice_laplacian_factor
 
     D, l0 = 2.5e-5, 2e-4
     x = (np.arange(-0.04, 0.04, l0) + 0.5 * l0)[:, None]
@@ -137,7 +136,7 @@ def test_fickian_diffusion_conserves_and_matches_erf():
     dt = 0.1 * l0**2 / D
     scale = lattice_laplacian_factor(1)
     for _ in range(int(round(2.0 / dt))):
-        p = p + dt * fickian_rate(p, D, vol, pairs, scale)
+        p = p + dt * diffusion_rate(p, np.full(len(x), D), np.ones(len(x)), vol, np.ones(len(x)), pairs, scale)
     t = 1.0 + int(round(2.0 / dt)) * dt
     assert np.sum(vol * p) == pytest.approx(total0, rel=1e-13)
     inner = np.abs(x[:, 0]) < 0.02

@@ -35,9 +35,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .flow import FlowModels, FlowSolver
+from .isph import FlowModels, FlowSolver
 from .kernels import smoothing_length
 from .lattice import ball, box
+from .loop import Job, StepPolicy, drive
 from .neighbours import Boundaries, build_pairs
 from .particles import Particles, Phase
 from .physics.pairwise import pair_force, strength_table
@@ -62,6 +63,34 @@ def _slab_tension(x, v, pairs, spacing, cutoff, s, density, L):
     u = v - v.mean(axis=0)
     kinetic = -m * float(np.sum(u[:, 1] ** 2 - u[:, 0] ** 2))
     return float((0.5 * m * w.sum() + kinetic) / (2.0 * L))
+
+
+class _Sampled(Job):
+    """A calibration run through the loop: ``t_end`` [s] in steps of at most ``dt_max``;
+    ``sample(solver)`` after every step from ``start`` [s] on (``every`` [s] apart, 0: every step),
+    its values kept in ``samples``; ``wrap``: the period of x to fold positions back into."""
+
+    def __init__(self, solver, t_end, dt_max, start, sample, every=0.0, wrap=None):
+        super().__init__(solver, [0.0, t_end], StepPolicy(dt_max=dt_max))
+        self.sample, self.start, self.every, self.wrap = sample, start, every, wrap
+        self.samples: list = []
+        self.next = start
+
+    def after_step(self):
+        s = self.model
+        if self.wrap is not None:
+            s.p.x[:, 0] = np.mod(s.p.x[:, 0], self.wrap)  # back into the periodic cell
+        if s.t >= self.next:
+            self.samples.append(self.sample(s))
+            if self.every > 0:
+                self.next += self.every
+
+
+def _sampled(solver, t_end, dt_max, start, sample, every=0.0, wrap=None) -> list:
+    """The samples of :class:`_Sampled` (see there) after :func:`~dropsph.loop.drive` ran it."""
+    job = _Sampled(solver, t_end, dt_max, start, sample, every, wrap)
+    drive(job)
+    return job.samples
 
 
 @dataclass
@@ -94,13 +123,8 @@ def relaxed_surface_tension(s: float, width_spacings: int = 16, thickness_spacin
     solver = FlowSolver(p, FlowModels(density=density, viscosity=viscosity, cohesion=strength_table(s),
                                       cutoff_spacings=cutoff_spacings), Boundaries(periodic=((0, 0.0, L),)))
     cutoff = cutoff_spacings * spacing
-    samples = []
-    while solver.t < settle_s + average_s:
-        solver.step(min(dt_max, solver.stable_dt()))
-        solver.p.x[:, 0] = np.mod(solver.p.x[:, 0], L)  # back into the periodic cell
-        if solver.t >= settle_s:
-            pairs = solver._pairs_at(solver.p.x, solver._active())
-            samples.append(_slab_tension(solver.p.x, solver.p.v, pairs, spacing, cutoff, s, density, L))
+    samples = _sampled(solver, settle_s + average_s, dt_max, settle_s,
+                       lambda sv: _slab_tension(sv.p.x, sv.p.v, sv.pairs(), spacing, cutoff, s, density, L), wrap=L)
     sig = np.array(samples)
     blocks = np.array([b.mean() for b in np.array_split(sig, 10) if b.size])
     error = float(blocks.std(ddof=1) / np.sqrt(blocks.size)) if blocks.size > 1 else float("nan")
@@ -111,7 +135,7 @@ def relaxed_surface_tension(s: float, width_spacings: int = 16, thickness_spacin
 def virial_pressure(solver: FlowSolver) -> np.ndarray:
     """Pressure [Pa] of the pair forces on each particle, ``(rho_i / 2 dim) sum_j r_ij . f_ij``."""
     p, m = solver.p, solver.models
-    pairs = solver._pairs_at(p.x, solver._active())
+    pairs = solver.pairs()
     cutoff = 2.0 * solver.h
     table = m.cohesion
     si = table[np.clip(p.phase[pairs.i], 0, table.shape[0] - 1), np.clip(p.phase[pairs.j], 0, table.shape[0] - 1)]
@@ -147,20 +171,18 @@ def laplace_surface_tension(s: float, radius_spacings: float = 10.0, spacing: fl
                             dt_max: float = 2e-3) -> LaplaceResult:
     """Surface tension [N/m] from the Laplace pressure of a settled liquid disc (2-D)."""
     solver = _liquid_disc(radius_spacings, spacing, s, density, viscosity)
-    samples = []
-    while solver.t < settle_s + average_s:
-        solver.step(min(dt_max, solver.stable_dt()))
-        if solver.t >= settle_s:
-            p = solver.p
-            centre = p.x.mean(axis=0)
-            r = np.linalg.norm(p.x - centre, axis=1)
-            area = p.n * spacing**2
-            R = np.sqrt(area / np.pi)
-            inside = r < 0.5 * R
-            v = p.v - p.v.mean(axis=0)
-            kinetic = p.rho * np.sum(v * v, axis=1) / p.dim  # momentum flux of the particles' agitation
-            total = solver.pressure + virial_pressure(solver) + kinetic
-            samples.append((float(total[inside].mean()), R))
+
+    def sample(sv):
+        p = sv.p
+        r = np.linalg.norm(p.x - p.x.mean(axis=0), axis=1)
+        R = np.sqrt(p.n * spacing**2 / np.pi)
+        inside = r < 0.5 * R
+        v = p.v - p.v.mean(axis=0)
+        kinetic = p.rho * np.sum(v * v, axis=1) / p.dim  # momentum flux of the particles' agitation
+        total = sv.pressure + virial_pressure(sv) + kinetic
+        return float(total[inside].mean()), R
+
+    samples = _sampled(solver, settle_s + average_s, dt_max, settle_s, sample)
     pres = np.array([a for a, _ in samples])
     R = samples[-1][1]
     blocks = np.array([b.mean() for b in np.array_split(pres, 10) if b.size])
@@ -229,18 +251,12 @@ def contact_angle(liquid_solid: float, s: float = 1.0, radius_spacings: float = 
     p = Particles.from_arrays(x, phase, spacing, 300.0, density, body=np.where(phase == Phase.SOLID, 0, -1))
     models = FlowModels(density=density, viscosity=viscosity, cohesion=strength_table(s, liquid_solid=liquid_solid))
     solver = FlowSolver(p, models)
-    angles, fit = [], None
-    next_sample = settle_s
-    while solver.t < settle_s + average_s:
+    fits = _sampled(solver, settle_s + average_s, dt_max, settle_s, lambda sv: _angle_on_slab(sv, spacing),
+                    every=sample_every_s)
+    if not fits:
         solver.step(min(dt_max, solver.stable_dt()))
-        if solver.t >= next_sample:
-            fit = _angle_on_slab(solver, spacing)
-            angles.append(fit[0])
-            next_sample += sample_every_s
-    if fit is None:
-        solver.step(min(dt_max, solver.stable_dt()))
-        fit = _angle_on_slab(solver, spacing)
-        angles.append(fit[0])
+        fits = [_angle_on_slab(solver, spacing)]
+    angles, fit = [f[0] for f in fits], fits[-1]
     young = np.degrees(np.arccos(np.clip(2.0 * liquid_solid - 1.0, -1.0, 1.0)))
     spread = float(np.std(angles, ddof=1)) if len(angles) > 1 else float("nan")
     return ContactAngleResult(float(np.mean(angles)), float(young), fit[1], fit[2], fit[3], spread, len(angles))

@@ -8,16 +8,20 @@ import sys
 import tomllib
 from pathlib import Path
 
-from . import __version__, cases
-from .config import CaseError, apply_override, load, resolve, validate
-from .driver import NumericalFailure
+from . import cases
+from .version import __version__
+from .config import CaseError, apply_override, resolve
+from .loop import NumericalFailure
+from .run_folder import read_history
+from .scenarios import read_case_file, scenario_of, validate
+from .scenarios.suspension import MORPHOLOGY_KEYS
 
 
 def _cmd_cases(args) -> int:
     if args.reference:
-        from .config import reference_markdown
+        from .scenarios import reference
 
-        print(reference_markdown(), end="")
+        print(reference(), end="")
         return 0
     for name in cases.names():
         desc = tomllib.loads(cases.text(name)).get("description", "")
@@ -33,7 +37,7 @@ def _cmd_run(args) -> int:
         if args.case or args.set or args.out:
             raise CaseError("--resume DIR takes no case, --set or --out (the run folder holds its case)")
         res = resume_case(args.resume, progress=progress)
-        case = validate(load(res.folder / "config.toml"))
+        case = read_case_file(res.folder / "config.toml")
     else:
         if not args.case:
             raise CaseError("run needs a case (built-in name or case file) or --resume DIR")
@@ -43,27 +47,15 @@ def _cmd_run(args) -> int:
         case = validate(data)
         out = Path(args.out) if args.out else Path("runs") / f"{case.name}-{case.model}"
         res = run_case(case, out, progress=progress)
-    s = res.summary
+    s, sc = res.summary, scenario_of(case)
     print(f"run folder: {res.folder}")
     print(f"figure:     {res.folder / 'history.png'}")
-    keys = ("heatup_time_s", "evaporation_constant_m2_s", "evaporated_mass_kg_m2", "final_T_surface_K", "wall_s")
-    if case.geometry.kind == "suspension":
-        print(f"snapshots:  {res.folder / 'snapshots.png'}")
-        keys = MORPHOLOGY_KEYS + ("wall_s",)
-    elif case.geometry.kind == "porous-layer":
-        print(f"snapshots:  {res.folder / 'snapshots.png'}")
-        keys = ("drying_rate_early_kg_s", "drying_rate_late_kg_s", "front_depth_large_pores_m",
-                "front_depth_small_pores_m", "water_balance_error", "steps", "wall_s")
-    elif case.crust.solid_fraction > 0:
-        keys = ("crust_time_s", "drying_time_s", "D_eff_over_D", "biot_number", "final_T_K", "wall_s")
-    for key in keys:
+    for product in sc.products:
+        print(f"snapshots:  {res.folder / product}")
+    for key in sc.summary_keys:
         if key in s and s[key] == s[key]:  # skip NaN (not defined for this case)
             print(f"{key:26s} {s[key]:.6g}")
     return 0
-
-
-MORPHOLOGY_KEYS = ("liquid_mass_fraction", "porosity", "mean_pore_size_m", "solid_cluster_count", "mean_cluster_size",
-                   "largest_cluster", "surface_solid_fraction", "first_period_end_s")
 
 
 def _summary(folder: str) -> dict:
@@ -97,7 +89,6 @@ def _cmd_compare(args) -> int:
 
 
 def _cmd_figure(args) -> int:
-    from .io import read_history
     from .plotting import suspension_history_figure, suspension_snapshots_figure
 
     runs, hist = {}, {}
@@ -157,7 +148,7 @@ def _cmd_calibrate(args) -> int:
 def _cmd_rve(args) -> int:
     import numpy as np
 
-    from .io import write_json
+    from .run_folder import write_json
     from .rve import effective_diffusivity, random_packing, square_array, structure_from_csv, structure_from_run
 
     sources = [a for a in ("array", "random", "structure", "run") if getattr(args, a) is not None]

@@ -1,17 +1,20 @@
-"""Case files: a declarative, validated configuration (TOML), every parameter once with its unit.
+"""Case files: the schema of a declarative configuration (TOML), every parameter once with its unit.
 
-Unknown keys, wrong types and impossible values are rejected with a message naming the key.
-Keys carry their SI unit in the name (``_K``, ``_m``, ``_s``, ``_Pa``, ...).
+Unknown keys, wrong types and out-of-range values are rejected with a message naming the key.
+Keys carry their SI unit in the name (``_K``, ``_m``, ``_s``, ``_Pa``, ...).  What a case kind
+reads and the checks across sections belong to its scenario (:mod:`dropsph.scenarios`, whose
+``validate`` is the full validation of a case).
 """
 
 from __future__ import annotations
 
-import copy
 import tomllib
 from pathlib import Path
 from typing import Literal, Optional
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from . import cases
 
 
 class _Section(BaseModel):
@@ -19,9 +22,9 @@ class _Section(BaseModel):
 
 
 class Geometry(_Section):
-    """What is simulated: a droplet (sphere), a flat basin (semi-infinite slab) or a 2-D suspension droplet."""
+    """What is simulated: the case kind and its sizes (each kind reads its own keys)."""
 
-    kind: Literal["droplet", "basin", "suspension", "porous-layer"] = Field("droplet", description="droplet (sphere), basin (flat slab), suspension (2-D droplet of liquid and rigid solids, moving particles) or porous-layer (2-D diffusion-limited drying of a liquid-filled porous layer, paper Figure 4)")
+    kind: str = Field("droplet", description="the case kind (see the table of kinds above)")
     radius_m: float = Field(0.7e-3, gt=0, lt=0.1, description="initial droplet radius, m")
     particles_per_radius: float = Field(10.0, ge=3, le=80, description="droplet resolution, spacings per radius")
     symmetry: Literal["octant", "full"] = Field("octant", description="octant with three mirror planes, or the full sphere")
@@ -61,9 +64,9 @@ class Morphology(_Section):
 
 
 class Crust(_Section):
-    """Suspended solids and the second drying period of the 1-D droplet model (dropsph.crust1d)."""
+    """Suspended solids and the second drying period of the 1-D droplet model (crust-droplet; dropsph.crust1d)."""
 
-    solid_fraction: float = Field(0.0, ge=0, lt=1, description="initial solid volume fraction of the droplet; > 0 turns the two-period model on (model = reference1d)")
+    solid_fraction: float = Field(0.1, gt=0, lt=1, description="initial solid volume fraction of the droplet")
     threshold: float = Field(0.5, gt=0, lt=1, description="solid volume fraction at the surface at which the crust forms and the second period starts")
     D_eff_over_D: float = Field(0.3, gt=0, le=1e6, description="effective vapour diffusivity of the crust over that of the gas (as dropsph rve reports it)")
     rve: str = Field("", description="a dropsph rve JSON record; when set, its D_eff_over_D is used")
@@ -153,7 +156,7 @@ class Case(_Section):
 
     name: str = Field("custom", description="case name (run folder default)")
     description: str = Field("", description="one line shown by `dropsph cases`")
-    model: Literal["sph", "reference1d"] = Field("sph", description="SPH, or the 1-D reference model")
+    model: Literal["sph", "reference1d"] = Field("sph", description="SPH, or the 1-D reference model (default: the first model of the case kind)")
     geometry: Geometry = Geometry()
     flow: Flow = Flow()
     drying: Drying = Drying()
@@ -171,60 +174,7 @@ class Case(_Section):
     run: Run = Run()
 
     @model_validator(mode="after")
-    def _physical(self):
-        from .properties import T_TABLE_MAX, T_TABLE_MIN, boiling_point
-
-        p = self.gas.pressure_Pa
-        hi = min(boiling_point(p), T_TABLE_MAX)
-        if not T_TABLE_MIN <= self.initial.temperature_K < hi:
-            raise ValueError(f"initial.temperature_K: liquid water at gas.pressure_Pa = {p:g} Pa needs "
-                             f"{T_TABLE_MIN:g} to {hi:.2f} K, got {self.initial.temperature_K:g}")
-        T_ref = self.liquid.reference_temperature_K
-        if T_ref is not None and not T_TABLE_MIN <= T_ref < hi:
-            raise ValueError(f"liquid.reference_temperature_K: liquid water at gas.pressure_Pa = {p:g} Pa needs "
-                             f"{T_TABLE_MIN:g} to {hi:.2f} K, got {T_ref:g}")
-        if T_ref is None and not T_TABLE_MIN <= 0.5 * (self.initial.temperature_K + self.gas.temperature_K) < hi:
-            raise ValueError(f"liquid.reference_temperature_K: the default, the mean of the initial and the gas "
-                             f"temperature, is not liquid water at {p:g} Pa; set it ({T_TABLE_MIN:g} to {hi:.2f} K)")
-        if self.transfer.mode == "correlation" and not 200.0 <= self.gas.temperature_K <= 600.0:
-            raise ValueError(f"gas.temperature_K: the correlations (transfer.mode = 'correlation') use air properties "
-                             f"tabulated 200 to 600 K, got {self.gas.temperature_K:g}")
-        if self.numerics.dt_fixed_s > self.run.t_end_s:
-            raise ValueError("numerics.dt_fixed_s: must not exceed run.t_end_s")
-        if self.transfer.mode == "given" and (self.transfer.heat and self.transfer.alpha_W_m2K <= 0):
-            raise ValueError("transfer.alpha_W_m2K: must be > 0 when transfer.mode = 'given' and heat is on")
-        if self.transfer.mode == "given" and (self.transfer.mass and self.transfer.beta_m_s <= 0):
-            raise ValueError("transfer.beta_m_s: must be > 0 when transfer.mode = 'given' and mass is on")
-        if self.geometry.kind == "basin" and self.transfer.mode != "given":
-            raise ValueError("transfer.mode: a basin needs 'given' coefficients (the correlations are for spheres)")
-        if self.geometry.kind == "basin" and self.geometry.width_spacings < self.numerics.cutoff_spacings:
-            raise ValueError("geometry.width_spacings: must be at least numerics.cutoff_spacings (periodic images)")
-        if self.geometry.kind == "suspension":
-            n = self.geometry.radius_m / self.geometry.spacing_m
-            if not 4 <= n <= 100:
-                raise ValueError(f"geometry.radius_m: a suspension needs 4-100 spacings per radius (got {n:.3g})")
-            if self.model != "sph":
-                raise ValueError("model: a suspension runs with 'sph' only")
-            if self.geometry.solid_pitch_spacings < self.geometry.solid_diameter_spacings:
-                raise ValueError("geometry.solid_pitch_spacings: must be at least geometry.solid_diameter_spacings")
-        if self.geometry.kind == "porous-layer":
-            po = self.porous
-            if self.model != "sph":
-                raise ValueError("model: a porous layer runs with 'sph' only")
-            if min(po.radii_spacings) <= 0:
-                raise ValueError("porous.radii_spacings: radii must be > 0")
-            for key in ("pitch_large_spacings", "pitch_small_spacings"):
-                if 2 * max(po.radii_spacings) > getattr(po, key):
-                    raise ValueError(f"porous.{key}: below the largest disc diameter (discs would overlap)")
-            if not 274.0 <= self.initial.temperature_K <= 370.0:
-                raise ValueError("initial.temperature_K: a porous layer dries isothermally at 274-370 K")
-        if self.crust.solid_fraction > 0:
-            if self.model != "reference1d" or self.geometry.kind != "droplet":
-                raise ValueError("crust.solid_fraction: the two-period crust model needs model = 'reference1d' and geometry.kind = 'droplet'")
-            if self.crust.threshold <= self.crust.solid_fraction:
-                raise ValueError("crust.threshold: must exceed crust.solid_fraction")
-            if not (self.transfer.heat and self.transfer.mass):
-                raise ValueError("transfer: the two-period crust model needs heat and mass transfer on")
+    def _times(self):
         if self.run.output_interval_s > self.run.t_end_s:
             raise ValueError("run.output_interval_s: must not exceed run.t_end_s")
         return self
@@ -243,8 +193,9 @@ def _format(err: ValidationError) -> str:
     return f"{loc}: {msg}" if loc else msg
 
 
-def validate(data: dict) -> Case:
-    """Validate a nested dict into a :class:`Case`; raises :class:`CaseError` with a one-line message."""
+def parse(data: dict) -> Case:
+    """The schema's :class:`Case` of a nested dict (types and ranges only; the full validation is
+    :func:`dropsph.scenarios.validate`); raises :class:`CaseError` with a one-line message."""
     try:
         return Case.model_validate(data)
     except ValidationError as err:
@@ -289,19 +240,8 @@ def set_key(data: dict, key: str, value) -> dict:
     return data
 
 
-def with_overrides(data: dict, overrides: dict) -> "Case":
-    """The validated case of the case dict ``data`` with the dotted-key ``overrides`` applied
-    (``{"gas.temperature_K": 350.0}``); ``data`` itself is left as it is."""
-    data = copy.deepcopy(data)
-    for key, value in overrides.items():
-        set_key(data, key, value)
-    return validate(data)
-
-
 def resolve(spec: str) -> dict:
     """A case file path or a built-in case name, as a dict (not yet validated)."""
-    from . import cases
-
     if spec.endswith(".toml") or Path(spec).exists():
         return load(spec)
     if spec in cases.names():
@@ -309,9 +249,8 @@ def resolve(spec: str) -> dict:
     raise CaseError(f"unknown case '{spec}' (not a file; built-in cases: {', '.join(cases.names())})")
 
 
-def to_toml(case: Case) -> str:
-    """Write the fully resolved case as TOML text."""
-    data = case.model_dump()
+def to_toml(data: dict) -> str:
+    """A case dict (top-level keys, then one table per section) as TOML text; None values are left out."""
     lines = []
     for key, value in data.items():
         if not isinstance(value, dict):
@@ -336,11 +275,19 @@ def _toml_value(v) -> str:
     return f'"{s}"'
 
 
-def reference_markdown() -> str:
-    """The case-file reference (docs/cases.md), generated from the schema."""
+def reference_markdown(kinds: list[tuple[str, str, tuple, dict]]) -> str:
+    """The case-file reference (docs/cases.md), generated from the schema and the case kinds:
+    ``kinds`` lists (kind, description, models, sections read: section -> keys or None for all)."""
     lines = ["# Case-file reference", "",
-             "Generated from `dropsph.config` (`dropsph cases --reference > docs/cases.md`). Every key is",
-             "optional; unknown keys are errors. Units are SI and named in the key.", ""]
+             "Generated from `dropsph.config` and `dropsph.scenarios` (`dropsph cases --reference > docs/cases.md`).",
+             "Every key is optional; unknown keys are errors, and so is a section or key that the case's kind",
+             "does not read. Units are SI and named in the key.", "",
+             "| `geometry.kind` | what it is | `model` (first: default) | sections it reads |", "|---|---|---|---|"]
+    for kind, description, models, reads in kinds:
+        read = ", ".join(f"`[{k}]`" + ("" if v is None else " (" + ", ".join(f"`{x}`" for x in sorted(v)) + ")")
+                         for k, v in reads.items())
+        lines.append(f"| `{kind}` | {description} | {' / '.join(models)} | {read} |")
+    lines.append("")
     top = [(k, f) for k, f in Case.model_fields.items() if not isinstance(f.default, BaseModel)]
     lines += ["| key | default | meaning |", "|---|---|---|"]
     lines += [f"| `{k}` | `{f.default!r}` | {f.description or ''} |" for k, f in top]

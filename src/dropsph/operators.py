@@ -10,6 +10,7 @@ from __future__ import annotations
 from functools import lru_cache
 
 import numpy as np
+import scipy.sparse as sp
 from numba import njit, prange
 
 from .kernels import _w
@@ -140,37 +141,74 @@ def laplacian(f: np.ndarray, vol: np.ndarray, pairs: PairList, normalise: bool =
 
 
 @njit(cache=True, parallel=True)
-def _diffusion(f, coef, cap, m, rho, indptr, j, r, dwdr):
+def _pair_coefficients(coef, cap, m, rho, indptr, j, r, dwdr, active, scale, c, diag):
+    n = indptr.size - 1
+    for i in prange(n):
+        d = 0.0
+        ki = coef[i]
+        for k in range(indptr[i], indptr[i + 1]):
+            jj = j[k]
+            kj = coef[jj]
+            val = 0.0
+            if jj != i and active[i] and r[k] > 0.0 and m[jj] != 0.0 and ki + kj > 0.0:
+                hm = 2.0 * ki * kj / (ki + kj)
+                val = scale * 2.0 / cap[i] * m[jj] / (rho[i] * rho[jj]) * hm * dwdr[k] / r[k]
+            c[k] = val
+            d -= val
+        diag[i] = d
+
+
+@njit(cache=True, parallel=True)
+def _pair_rate(f, c, indptr, j):
     n = indptr.size - 1
     out = np.zeros(n)
     for i in prange(n):
         s = 0.0
-        ci = coef[i]
         for k in range(indptr[i], indptr[i + 1]):
-            jj = j[k]
-            if r[k] <= 0.0 or m[jj] == 0.0:
-                continue
-            cj = coef[jj]
-            denom = ci + cj
-            if denom <= 0.0:
-                continue
-            hm = 2.0 * ci * cj / denom
-            s += m[jj] / (rho[i] * rho[jj]) * hm * (f[i] - f[jj]) / r[k] * dwdr[k]
-        out[i] = 2.0 * s / cap[i]
+            s += c[k] * (f[i] - f[j[k]])
+        out[i] = s
     return out
 
 
-def diffusion_rate(f, coef, capacity, m, rho, pairs: PairList) -> np.ndarray:
-    """Rate ``df_i/dt`` of the diffusion equation in Cleary's form (paper eq 11, 16).
+def diffusion_coefficients(coef, capacity, m, rho, pairs: PairList, active=None, scale: float = 1.0):
+    """The pair coefficients of the diffusion equation in Cleary's form (paper eq 11, 16), the one
+    place where this law is written:
 
-    ``df_i/dt = (2 / C_i) sum_j m_j / (rho_i rho_j) * (2 k_i k_j / (k_i + k_j)) (f_i - f_j) / r_ij dW_ij``
+    ``df_i/dt = sum_j c_ij (f_i - f_j)``,  ``c_ij = scale (2 / C_i) m_j / (rho_i rho_j) * (2 k_i k_j / (k_i + k_j)) / r_ij dW_ij/dr``
 
-    with the harmonic mean of the coefficient ``k`` (thermal conductivity W m^-1 K^-1 for
-    heat, with ``C = c_p`` J kg^-1 K^-1; or ``rho D`` with ``C = 1`` for Fickian diffusion).
-    Arrays (N,); ``m`` kg, ``rho`` kg m^-dim.  Particles of zero mass take no part as sources.
-    """
-    return _diffusion(np.asarray(f, float), np.asarray(coef, float), np.asarray(capacity, float),
-                      np.asarray(m, float), np.asarray(rho, float), pairs.indptr, pairs.j, pairs.r, pairs.dwdr)
+    with the harmonic mean of the coefficient ``k`` (thermal conductivity W m^-1 K^-1 for heat,
+    with ``C = c_p`` J kg^-1 K^-1; or ``D`` with ``C = 1``, ``m = V`` and ``rho = 1`` for Fickian
+    diffusion); ``scale`` a kernel renormalisation (:func:`lattice_laplacian_factor`).  Arrays (N,);
+    ``m`` kg, ``rho`` kg m^-dim.  Particles of zero mass take no part as sources; rows of particles
+    that are not ``active`` (N,) bool are zero.  Multiplied by ``m_i C_i / rho_i`` the pair terms are
+    antisymmetric, so ``sum_i m_i C_i f_i / rho_i`` is conserved.  Returns ``c`` (one per pair, in the
+    pair list's layout) and ``diag = -sum_j c_ij`` (N,)."""
+    n = pairs.n
+    act = np.ones(n, dtype=np.bool_) if active is None else np.asarray(active, dtype=np.bool_)
+    c = np.empty(pairs.j.size)
+    diag = np.empty(n)
+    _pair_coefficients(np.asarray(coef, float), np.asarray(capacity, float), np.asarray(m, float),
+                       np.asarray(rho, float), pairs.indptr, pairs.j, pairs.r, pairs.dwdr, act, float(scale), c, diag)
+    return c, diag
+
+
+def pair_rate(f, c, pairs: PairList) -> np.ndarray:
+    """``sum_j c_ij (f_i - f_j)`` (N,) for the pair coefficients ``c`` of :func:`diffusion_coefficients`."""
+    return _pair_rate(np.asarray(f, float), c, pairs.indptr, pairs.j)
+
+
+def diffusion_rate(f, coef, capacity, m, rho, pairs: PairList, scale: float = 1.0) -> np.ndarray:
+    """Rate ``df_i/dt`` [f/s] of the diffusion equation (N,), see :func:`diffusion_coefficients`."""
+    c, _ = diffusion_coefficients(coef, capacity, m, rho, pairs, scale=scale)
+    return pair_rate(f, c, pairs)
+
+
+def diffusion_matrix(coef, capacity, m, rho, pairs: PairList, active=None, scale: float = 1.0):
+    """The diffusion equation as ``df/dt = -(diag * f + off @ f)``, for backward-Euler steps:
+    ``diag`` (N,) [1/s] and ``off``, an (N, N) CSR matrix [1/s] in the pair list's own layout (a
+    column may repeat where several ghosts share a source; products sum them)."""
+    c, diag = diffusion_coefficients(coef, capacity, m, rho, pairs, active, scale)
+    return diag, sp.csr_matrix((c, pairs.j, pairs.indptr), shape=(pairs.n, pairs.n))
 
 
 def colour_gradient(colour: np.ndarray, vol: np.ndarray, pairs: PairList) -> np.ndarray:

@@ -9,12 +9,14 @@ import numpy as np
 
 
 class Phase(IntEnum):
-    """Particle classes (small ints in ``Particles.phase``)."""
+    """Particle classes (small ints in ``Particles.phase`` and in the snapshots' ``phase``): liquid,
+    solid, gas, gas held at the far-field vapour pressure (the porous layer's top), and liquid that
+    has evaporated completely (no longer part of the model)."""
 
     LIQUID = 0
     SOLID = 1
     GAS = 2
-    WALL = 3
+    FIXED_GAS = 4
     REMOVED = 9
 
 

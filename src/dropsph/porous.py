@@ -3,8 +3,8 @@ gas (paper eq 16-17, Figure 4).
 
 Particles stay on their lattice sites: solids (impermeable), liquid (water in pores, at the
 saturation pressure of its temperature), gas (carrying the vapour partial pressure ``p_v``) and
-fixed gas (a layer held at ``p_inf``, through which vapour leaves).  The drying is isothermal at
-``T``.  Vapour diffuses by eq 16 among gas and liquid particles (harmonic mean of ``D``, zero on
+fixed gas (``Phase.FIXED_GAS``, a layer held at ``p_inf``, through which vapour leaves).  The
+drying is isothermal at ``T``.  Vapour diffuses by eq 16 among gas and liquid particles (harmonic mean of ``D``, zero on
 solids; times the lattice factor of :func:`dropsph.operators.lattice_laplacian_factor`):
 
     dp_i/dt = 2 k sum_j V_j D_ij (p_i - p_j) / r_ij dW_ij/dr
@@ -22,8 +22,9 @@ Gas particles converted in place keep the lattice and the gas density uniform, w
 state of the weakly compressible gas (:mod:`dropsph.physics.wcsph`); ``move_gas = True`` moves
 them with it (liquid, solids and fixed gas as Adami boundaries; sound speed ``gas_sound_speed``,
 viscosity ``0.1 c_s h``) and rebuilds the pairs when they move (tested: they stay at rest and the
-drying is the same).  Time stepping is explicit: ``dt <= 0.1 h^2 / D`` and no liquid particle may lose more
-than its water in one step.  SI units; 2-D quantities per unit depth.
+drying is the same).  Time stepping is explicit: :meth:`VapourDrying.stable_dt` is ``0.1 h^2 / D``
+(and the gas's limit), :meth:`VapourDrying.event_dt` the step in which the next liquid particle
+would lose all its water.  SI units; 2-D quantities per unit depth.
 """
 
 from __future__ import annotations
@@ -35,13 +36,11 @@ import numpy as np
 from .kernels import smoothing_length
 from .lattice import box
 from .neighbours import Boundaries, build_pairs
-from .operators import diffusion_rate, lattice_laplacian_factor
+from .operators import diffusion_coefficients, lattice_laplacian_factor, pair_rate
 from .particles import Phase
 from .physics.wcsph import GasSolver
-from .properties import MW_AIR, MW_WATER, R_GAS, saturation_pressure_iapws, vapour_diffusivity
-
-FIXED_GAS = 4  # phase code of gas particles held at the far-field vapour pressure
-
+from .physics.vapour_pressure import IAPWS
+from .properties import MW_AIR, MW_WATER, R_GAS, vapour_diffusivity
 
 @dataclass
 class WaterBalance:
@@ -58,27 +57,28 @@ class WaterBalance:
 
 
 class VapourDrying:
-    """Isothermal diffusion-limited drying of the particles ``x`` with ``phase`` (Phase values;
-    ``FIXED_GAS`` for the fixed layer) on a lattice of ``spacing`` [m] (see the module docstring).
+    """Isothermal diffusion-limited drying of the particles ``x`` with ``phase`` (liquid, solid,
+    gas, fixed gas) on a lattice of ``spacing`` [m] (see the module docstring).
 
     ``T`` K; ``p_inf`` Pa, the vapour pressure of the fixed gas and the initial one of the gas;
     ``liquid_density`` kg m^-dim of the liquid's water (the drying-rate scaling); ``boundaries``
-    (periodic sides, mirrors) as for the neighbour search; ``pressure`` Pa (total, for ``D``).
+    (periodic sides, mirrors) as for the neighbour search; ``pressure`` Pa (total, for ``D``);
+    ``saturation``: the vapour-pressure model of the liquid (``saturation(T)`` Pa; IAPWS-95 by default).
     """
 
     def __init__(self, x, phase, spacing: float, T: float, p_inf: float, liquid_density: float,
                  boundaries: Boundaries = Boundaries(), pressure: float = 101325.0, cutoff_spacings: float = 3.1,
-                 move_gas: bool = False, gas_sound_speed: float = 0.05):
+                 move_gas: bool = False, gas_sound_speed: float = 0.05, saturation=IAPWS()):
         self.x = np.asarray(x, float)
         n, dim = self.x.shape
         self.phase = np.broadcast_to(np.asarray(phase, np.int64), (n,)).copy()
-        known = (Phase.LIQUID, Phase.SOLID, Phase.GAS, FIXED_GAS)
+        known = (Phase.LIQUID, Phase.SOLID, Phase.GAS, Phase.FIXED_GAS)
         if not np.all(np.isin(self.phase, known)):
             raise ValueError("phases must be liquid, solid, gas or fixed gas")
         if not (T > 0 and p_inf >= 0 and liquid_density > 0 and spacing > 0):
             raise ValueError("T, liquid density and spacing must be > 0 and p_inf >= 0")
         self.T, self.spacing = float(T), float(spacing)
-        self.p_sat = float(saturation_pressure_iapws(self.T))
+        self.p_sat = float(saturation(self.T))
         if p_inf >= self.p_sat:
             raise ValueError(f"p_inf {p_inf} Pa must be below the saturation pressure {self.p_sat:.6g} Pa at {T} K")
         self.D = float(vapour_diffusivity(self.T, pressure))
@@ -99,8 +99,8 @@ class VapourDrying:
         self.converted_at = np.full(n, np.nan)
         self.boundaries = boundaries
         self._coef = np.where(self.phase == Phase.SOLID, 0.0, self.D)  # solids never change phase
-        self._ones = np.ones(n)
-        self._vols = np.full(n, self.vol)
+        self._c = None  # pair coefficients of eq 16 on the current pairs
+        self._rate = None  # dp/dt of the current state
         self.gas_flow = None
         if move_gas:
             # the gas density of its total pressure; viscosity 0.1 c_s h (the role of an artificial viscosity)
@@ -110,44 +110,56 @@ class VapourDrying:
                                       boundaries=boundaries, cutoff_spacings=cutoff_spacings)
 
     def __getstate__(self):
-        """Checkpoint state: everything but the neighbour list, rebuilt from ``x`` on load."""
+        """Checkpoint state: everything but the neighbour list and what follows from it, rebuilt
+        from ``x`` on load."""
         state = self.__dict__.copy()
-        state["pairs"] = state["_ones"] = state["_vols"] = None
+        state["pairs"] = state["_c"] = None
         return state
 
     def __setstate__(self, state):
         self.__dict__.update(state)
         self.pairs = build_pairs(self.x, self.h, self.boundaries)
-        self._ones, self._vols = np.ones(len(self.x)), np.full(len(self.x), self.vol)
 
     def rates(self) -> np.ndarray:
         """``dp_i/dt`` [Pa/s] of eq 16 for every particle (liquid at saturation, solids none)."""
-        f = np.where(self.phase == Phase.LIQUID, self.p_sat, self.p)
-        return self.k * diffusion_rate(f, self._coef, self._ones, self._vols, self._ones, self.pairs)
+        if self._rate is None:
+            if self._c is None:  # the coefficients change only when the pairs do
+                n = len(self.x)
+                ones = np.ones(n)
+                self._c, _ = diffusion_coefficients(self._coef, ones, np.full(n, self.vol), ones, self.pairs,
+                                                    scale=self.k)
+            f = np.where(self.phase == Phase.LIQUID, self.p_sat, self.p)
+            self._rate = pair_rate(f, self._c, self.pairs)
+        return self._rate
 
     def balance(self) -> WaterBalance:
         gas = self.phase == Phase.GAS
         return WaterBalance(float(self.m[self.phase == Phase.LIQUID].sum()), float(self.vol * self.c * self.p[gas].sum()),
                             float(self.left))
 
-    def step(self, dt: float | None = None) -> float:
-        """One explicit step (``dt`` capped as in the module docstring); returns the step taken [s]."""
+    def stable_dt(self) -> float:
+        """Explicit diffusion limit ``0.1 h^2 / D`` and, with moving gas, the gas's limit [s]."""
+        return self.dt_max if self.gas_flow is None else min(self.dt_max, self.gas_flow.stable_dt())
+
+    def event_dt(self) -> float:
+        """The step [s] in which the first evaporating liquid particle would lose all its water."""
+        dm = self.vol * self.c * self.rates()
+        losing = (self.phase == Phase.LIQUID) & (dm < 0)
+        return float(np.min(self.m[losing] / -dm[losing])) if np.any(losing) else np.inf
+
+    def step(self, dt: float) -> None:
+        """One explicit step of ``dt`` [s] (at most :meth:`event_dt`; see the module docstring)."""
         rate = self.rates()
         liquid = self.phase == Phase.LIQUID
         dm = self.vol * self.c * rate  # kg/s; negative on evaporating liquid
-        dt = self.dt_max if dt is None else min(dt, self.dt_max)
-        if self.gas_flow is not None:
-            dt = min(dt, self.gas_flow.stable_dt())
-        losing = liquid & (dm < 0)
-        if np.any(losing):
-            dt = min(dt, float(np.min(self.m[losing] / -dm[losing])))
         gas = self.phase == Phase.GAS
-        fixed = self.phase == FIXED_GAS
+        fixed = self.phase == Phase.FIXED_GAS
         self.p = np.where(gas, self.p + dt * rate, self.p)
         self.m = np.where(liquid, self.m + dt * dm, self.m)
         self.left += dt * float(dm[fixed].sum())
         self.t += dt
         self.steps += 1
+        self._rate = None
         empty = liquid & (self.m <= self.m_convert * (1.0 + 1e-12))
         if np.any(empty):
             self.phase[empty] = Phase.GAS
@@ -163,7 +175,7 @@ class VapourDrying:
             if not np.array_equal(g.x, self.x):
                 self.x = g.x.copy()
                 self.pairs = g.pairs_at(self.x)
-        return dt
+                self._c = None
 
 
 @dataclass
@@ -207,78 +219,6 @@ def porous_layer(spacing: float, width_spacings: int = 48, depth_spacings: int =
                 phase[(np.sum((x - c) ** 2, axis=1) <= r * r) & porous] = Phase.SOLID
     phase[(py < 0) | (px < 0) | (px > W)] = Phase.SOLID  # walls
     phase[(py > H) & (px > 0) & (px < W)] = Phase.GAS
-    phase[(py > H + G) & (px > 0) & (px < W)] = FIXED_GAS
+    phase[(py > H + G) & (px > 0) & (px < W)] = Phase.FIXED_GAS
     side = np.where(porous, side, -1)
     return PorousLayer(x, phase, side, float(W), float(H), float(l0))
-
-
-def front_depths(drying: VapourDrying, layer: PorousLayer, initial_liquid: np.ndarray, liquid_density: float):
-    """Mean depth [m] of the emptied pore space of each half, ``(emptied pore area) / (pore area)
-    * depth``: 0 while full, the layer's depth when empty; (large-pore side, small-pore side)."""
-    out = []
-    for s in (0, 1):
-        pores = initial_liquid & (layer.side == s)
-        full = pores.sum() * liquid_density * drying.vol
-        left = drying.m[pores & (drying.phase == Phase.LIQUID)].sum()
-        out.append(float((full - left) / full * layer.depth))
-    return tuple(out)
-
-
-def porous_row(d: VapourDrying, layer: PorousLayer, initial_liquid: np.ndarray, liquid_density: float,
-               start: WaterBalance, previous: dict | None) -> dict:
-    """The history row of the drying ``d`` of ``layer``: ``t_s``, water masses, the balance error
-    against ``start``, the drying rate since the ``previous`` row (NaN for the first) and the
-    front depths."""
-    b = d.balance()
-    large, small = front_depths(d, layer, initial_liquid, liquid_density)
-    row = {"t_s": d.t, "liquid_mass_kg": b.liquid, "vapour_mass_kg": b.vapour, "vapour_left_kg": b.left,
-           "water_total_kg": b.total, "water_balance_error": (b.total - start.total) / start.total,
-           "evaporated_mass_kg": start.liquid - b.liquid,
-           "front_depth_large_pores_m": large, "front_depth_small_pores_m": small,
-           "gas_particles": int(np.sum(d.phase == Phase.GAS))}
-    if previous is not None:
-        row["drying_rate_kg_s"] = (previous["liquid_mass_kg"] - b.liquid) / (d.t - previous["t_s"])
-    else:
-        row["drying_rate_kg_s"] = float("nan")
-    return row
-
-
-def run_porous_layer(layer: PorousLayer, T: float, p_inf: float, liquid_density: float, t_end: float,
-                     output_interval: float, on_output=None, move_gas: bool = False) -> tuple[list[dict], VapourDrying]:
-    """Dry ``layer`` for ``t_end`` [s]; one history row per ``output_interval`` [s] (:func:`porous_row`);
-    ``on_output(drying, row)`` after each row.  (``dropsph run`` steps the same model through
-    :mod:`dropsph.driver`, with checkpoints.)"""
-    d = VapourDrying(layer.x, layer.phase, layer.spacing, T, p_inf, liquid_density, move_gas=move_gas)
-    initial_liquid = d.phase == Phase.LIQUID
-    b0 = d.balance()
-    rows: list[dict] = []
-
-    def record():
-        rows.append(porous_row(d, layer, initial_liquid, liquid_density, b0, rows[-1] if rows else None))
-        if on_output is not None:
-            on_output(d, rows[-1])
-
-    record()
-    n_out = int(np.floor(t_end / output_interval + 1e-9))
-    for k in range(1, n_out + 1):
-        target = k * output_interval
-        while d.t < target - 1e-12:
-            d.step(target - d.t)
-        record()
-    return rows, d
-
-
-def summarise_porous(rows: list[dict]) -> dict:
-    """Early and late drying rates (means over the first and last fifth of the run), final front
-    depths of both sides and the largest water-balance error."""
-    t = np.array([r["t_s"] for r in rows])
-    rate = np.array([r["drying_rate_kg_s"] for r in rows])
-    n = len(rows)
-    k = max(1, n // 5)
-    early = float(np.nanmean(rate[1:1 + k])) if n > 1 else float("nan")
-    late = float(np.nanmean(rate[-k:])) if n > 1 else float("nan")
-    return {"t_end_s": float(t[-1]), "drying_rate_early_kg_s": early, "drying_rate_late_kg_s": late,
-            "front_depth_large_pores_m": rows[-1]["front_depth_large_pores_m"],
-            "front_depth_small_pores_m": rows[-1]["front_depth_small_pores_m"],
-            "water_balance_error": float(max(abs(r["water_balance_error"]) for r in rows)),
-            "evaporated_mass_kg": rows[-1]["evaporated_mass_kg"]}

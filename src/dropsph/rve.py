@@ -42,7 +42,7 @@ from scipy.spatial import cKDTree
 from .kernels import smoothing_length
 from .lattice import box as lattice_box
 from .neighbours import Boundaries, build_pairs
-from .operators import lattice_laplacian_factor
+from .operators import diffusion_coefficients, lattice_laplacian_factor
 
 
 @dataclass
@@ -223,8 +223,11 @@ def _flow_ratio(s: Structure, spacing: float, cutoff_spacings: float):
     keep[keep] = ~_blocked(x[pairs.i[keep]], pairs.xij[keep], s)
     i, j = pairs.i[keep], pairs.j[keep]
     vol = spacing**dim
-    c = -2.0 * vol * vol * lattice_laplacian_factor(dim, cutoff_spacings) * pairs.dwdr[keep] / pairs.r[keep]
     n = x.shape[0]
+    # eq 16 with D = 1 in the gas, 0 in the solids, rows times V_i (symmetric); segments that cross a ball are cut
+    c, _ = diffusion_coefficients(gas.astype(float), np.ones(n), np.full(n, vol), np.ones(n), pairs,
+                                  scale=lattice_laplacian_factor(dim, cutoff_spacings))
+    c = -vol * c[keep]
     C = sp.csr_matrix((c, (i, j)), shape=(n, n))
     C.sum_duplicates()
     # closed pores: gas connected to neither reservoir

@@ -26,8 +26,8 @@ error and the others go on.  ``OUT/sweep.csv`` has one row per run: ``run``, ``s
 
 from __future__ import annotations
 
-import csv
 import itertools
+import json
 import math
 import os
 import tomllib
@@ -36,7 +36,10 @@ from typing import Any
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
-from .config import CaseError, resolve, to_toml, with_overrides
+from .config import CaseError, resolve
+from .run_folder import CheckpointError, partial_folder, write_table
+from .runner import resume_case, run_case
+from .scenarios import case_data, case_toml, validate, with_overrides
 
 PREFERRED_OUTPUTS = ("porosity", "mean_cluster_size", "liquid_mass_fraction", "first_period_end_s",
                      "drying_rate_early_kg_s", "front_depth_large_pores_m", "evaporation_constant_m2_s",
@@ -113,24 +116,18 @@ def resolve_cases(spec: SweepSpec, folder: Path) -> list[tuple[dict, Any]]:
     return out
 
 
-def run_one(case_data: dict, folder: str) -> dict:
+def run_one(data: dict, folder: str) -> dict:
     """One sweep run in ``folder`` (a Dask task): skipped when finished with the same case,
     continued from its checkpoint when broken, else run.  Returns ``status``, ``summary``,
     ``error``; never raises for a failing run."""
-    import json
-
-    from .config import validate as _validate
-    from .driver import CheckpointError
-    from .runner import partial_folder, resume_case, run_case
-
-    case = _validate(case_data)
+    case = validate(data)
     out = Path(folder)
     try:
-        if (out / "summary.json").exists() and (out / "config.toml").read_text() == to_toml(case):
+        if (out / "summary.json").exists() and (out / "config.toml").read_text() == case_toml(case):
             return {"status": "ok", "summary": json.loads((out / "summary.json").read_text()), "error": "", "skipped": True}
         partial = partial_folder(out)
         res = None
-        if (partial / "checkpoint.h5").exists() and (partial / "config.toml").read_text() == to_toml(case):
+        if (partial / "checkpoint.h5").exists() and (partial / "config.toml").read_text() == case_toml(case):
             try:
                 res = resume_case(out, figures=False)
             except CheckpointError:
@@ -176,7 +173,7 @@ def run_sweep(path: str | Path, out: str | Path | None = None, scheduler: str | 
     results: dict[int, dict] = {}
     client, cluster = _cluster(scheduler, workers)
     try:
-        futures = {client.submit(run_one, case.model_dump(), str((out / "runs" / f"{i:03d}").resolve()), pure=False,
+        futures = {client.submit(run_one, case_data(case), str((out / "runs" / f"{i:03d}").resolve()), pure=False,
                                  key=f"dropsph-run-{i:03d}-{os.getpid()}"): i for i, (_, case) in enumerate(runs)}
         for fut in as_completed(futures):
             i = futures[fut]
@@ -192,7 +189,7 @@ def run_sweep(path: str | Path, out: str | Path | None = None, scheduler: str | 
         if cluster is not None:
             cluster.close()
     rows = _table(runs, results)
-    _write_csv(out / "sweep.csv", rows)
+    write_table(out / "sweep.csv", rows)
     _figure(spec, runs, rows, out / "sweep.png")
     return rows
 
@@ -207,19 +204,6 @@ def _table(runs, results) -> list[dict]:
                 row[k] = v
         rows.append(row)
     return rows
-
-
-def _write_csv(path: Path, rows: list[dict]) -> None:
-    cols: list[str] = []
-    for r in rows:
-        cols += [k for k in r if k not in cols]
-    tmp = path.with_name(f".{path.name}.tmp")
-    with open(tmp, "w", newline="") as f:
-        w = csv.writer(f)
-        w.writerow(cols)
-        for r in rows:
-            w.writerow(["" if r.get(c) is None else r.get(c, "") for c in cols])
-    os.replace(tmp, path)
 
 
 def _figure(spec: SweepSpec, runs, rows: list[dict], path: Path) -> None:

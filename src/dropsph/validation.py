@@ -8,25 +8,16 @@ particle resolutions and the deviations are reported per resolution.
 
 from __future__ import annotations
 
-import tomllib
 from pathlib import Path
 
 import numpy as np
 
-from . import cases
-from .config import apply_override, validate
-from .io import write_json
 from .plotting import figure1
+from .run_folder import write_json
 from .runner import run_case
+from .scenarios import builtin_case
 
 FIG1 = ("fig1-heatup", "fig1-d2law", "fig1-basin")
-
-
-def _case(name, overrides=()):
-    data = tomllib.loads(cases.text(name))
-    for o in overrides:
-        apply_override(data, o)
-    return validate(data)
 
 
 def deviations(name: str, sph, ref) -> dict[str, float]:
@@ -65,7 +56,7 @@ def validate_fig1(out: str | Path, resolutions: list[float] | None = None, progr
     out.mkdir(parents=True, exist_ok=True)
     checks, results, study = [], {}, {}
     for name in FIG1:
-        case = _case(name, overrides)
+        case = builtin_case(name, overrides)
         ref = run_case(case.model_copy(update={"model": "reference1d"}), out / name / "ref1d")
         sph = run_case(case, out / name / "sph", progress=progress)
         results[name] = (sph.history, ref.history)
@@ -74,7 +65,7 @@ def validate_fig1(out: str | Path, resolutions: list[float] | None = None, progr
         if resolutions:
             study[name] = []
             for level in resolutions:
-                c = _case(name, [*overrides, _resolution_override(name, level)])
+                c = builtin_case(name, [*overrides, _resolution_override(name, level)])
                 run = run_case(c, out / name / f"sph-res{level:g}", figures=False)
                 study[name].append({"resolution": level, "particles": run.summary["particles"],
                                     "wall_s": run.summary["wall_s"], **deviations(name, run, ref)})
@@ -144,7 +135,7 @@ def validate_suspension(out: str | Path, progress: bool = False, overrides=()) -
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    results = {name: run_case(_case(name, overrides), out / name, progress=progress) for name in SUSPENSION}
+    results = {name: run_case(builtin_case(name, overrides), out / name, progress=progress) for name in SUSPENSION}
     suspension_snapshots_figure({n: out / n / "snapshots.h5" for n in SUSPENSION}, out / "suspension.png")
     suspension_history_figure({n: results[n].history for n in SUSPENSION}, out / "suspension-drying.png")
     checks = suspension_checks(results)

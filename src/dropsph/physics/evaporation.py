@@ -17,7 +17,7 @@ import numpy as np
 
 from ..neighbours import PairList
 from ..particles import Phase
-from .surface import surface_weight
+from .surface import surface_areas
 
 
 def scaled_flux(spacing: float, density: float, layers: float = 5.0, period: float = 1.0) -> float:
@@ -40,8 +40,8 @@ class ScaledEvaporation:
         """Surface area of each liquid particle [m^(dim-1)] from the condensed colour.
 
         A particle counts with its initial volume until it is empty (the flow keeps that volume,
-        :mod:`dropsph.flow`), so the area is the outline of the particle set.  Unlike fixed
-        particles (:meth:`dropsph.simulation.Simulation.surface`) the surface is not moved in by
+        :mod:`dropsph.isph`), so the area is the outline of the particle set.  Unlike fixed
+        particles (:meth:`dropsph.fixed_particles.Simulation.surface`) the surface is not moved in by
         the missing depth of partly evaporated particles: the outer layer of a moving droplet
         empties unevenly, and counting the exposed particles beneath as well doubled the drying
         rate of a suspension droplet."""
@@ -49,9 +49,8 @@ class ScaledEvaporation:
         if self.initial_mass is None:
             self.initial_mass = p.m.copy()
         vol0 = self.initial_mass / p.rho
-        cond = p.condensed & (p.m > 0)
-        s, _, _ = surface_weight(p.x, vol0, cond, pairs, p.spacing, self.cutoff_spacings)
-        return np.where(p.liquid & cond, s * vol0, 0.0)
+        area, _ = surface_areas(p.x, vol0, p.condensed & (p.m > 0), pairs, p.spacing, self.cutoff_spacings)
+        return np.where(p.liquid, area, 0.0)
 
     def apply(self, particles, pairs: PairList, dt: float) -> np.ndarray:
         """Remove ``dt A_i m''`` of mass from the liquid particles; returns the areas used."""

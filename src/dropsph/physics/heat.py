@@ -15,52 +15,21 @@ Discussion and refs [19-21]) the operator converges at second order (tested on t
 from __future__ import annotations
 
 import numpy as np
-import scipy.sparse as sp
-from numba import njit, prange
 
 from ..neighbours import PairList
-from ..operators import diffusion_rate
+from ..operators import diffusion_matrix, diffusion_rate
 
 
 def conduction_rate(T, conductivity, heat_capacity, m, rho, pairs: PairList, scale: float = 1.0) -> np.ndarray:
     """``dT/dt`` [K/s] from eq 11 for every particle (N,), times ``scale`` (see
     :func:`~dropsph.operators.lattice_laplacian_factor`)."""
-    return scale * diffusion_rate(T, conductivity, heat_capacity, m, rho, pairs)
-
-
-@njit(cache=True, parallel=True)
-def _pair_conductance(conductivity, heat_capacity, m, rho, indptr, j, r, dwdr, active, scale, c, diag):
-    n = indptr.size - 1
-    for i in prange(n):
-        d = 0.0
-        li = conductivity[i]
-        for k in range(indptr[i], indptr[i + 1]):
-            jj = j[k]
-            lj = conductivity[jj]
-            val = 0.0
-            if jj != i and active[i] and r[k] > 0.0 and li + lj > 0.0:
-                hm = 2.0 * li * lj / (li + lj)
-                val = scale * 2.0 / heat_capacity[i] * m[jj] / (rho[i] * rho[jj]) * hm * dwdr[k] / r[k]
-            c[k] = val
-            d -= val
-        diag[i] = d
+    return diffusion_rate(T, conductivity, heat_capacity, m, rho, pairs, scale)
 
 
 def conduction_matrix(conductivity, heat_capacity, m, rho, pairs: PairList, active=None, scale: float = 1.0):
-    """Eq 11 as ``dT/dt = -(diag * T + off @ T)``, for backward-Euler steps.
-
-    Returns ``diag`` (N,) [1/s] and ``off``, an (N, N) CSR matrix [1/s] in the pair list's own
-    layout (a column may repeat where several ghosts share a source; products sum them).
-    Rows of particles that are not ``active`` are empty.
-    """
-    n = pairs.n
-    act = np.ones(n, dtype=np.bool_) if active is None else np.asarray(active, dtype=np.bool_)
-    c = np.empty(pairs.j.size)
-    diag = np.empty(n)
-    _pair_conductance(np.asarray(conductivity, float), np.asarray(heat_capacity, float), np.asarray(m, float),
-                      np.asarray(rho, float), pairs.indptr, pairs.j, pairs.r, pairs.dwdr, act, float(scale), c, diag)
-    off = sp.csr_matrix((c, pairs.j, pairs.indptr), shape=(n, n))
-    return diag, off
+    """Eq 11 as ``dT/dt = -(diag * T + off @ T)``, for backward-Euler steps
+    (:func:`~dropsph.operators.diffusion_matrix`); rows of particles that are not ``active`` are empty."""
+    return diffusion_matrix(conductivity, heat_capacity, m, rho, pairs, active, scale)
 
 
 def max_explicit_dt(conductivity, heat_capacity, rho, h: float, safety: float = 0.1) -> float:

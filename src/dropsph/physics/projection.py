@@ -77,59 +77,6 @@ def divergence(v, vol, pairs: PairList) -> np.ndarray:
 
 
 @njit(cache=True, parallel=True)
-def _pressure_acc(p, m, rho, indptr, j, xij, r, dwdr, out):
-    n = indptr.size - 1
-    dim = xij.shape[1]
-    for i in prange(n):
-        for a in range(dim):
-            out[i, a] = 0.0
-        pi_ = p[i] / (rho[i] * rho[i])
-        for k in range(indptr[i], indptr[i + 1]):
-            if r[k] <= 0.0:
-                continue
-            jj = j[k]
-            c = -m[jj] * (pi_ + p[jj] / (rho[jj] * rho[jj])) * dwdr[k] / r[k]
-            for a in range(dim):
-                out[i, a] += c * xij[k, a]
-
-
-def pressure_acceleration(p, m, rho, pairs: PairList) -> np.ndarray:
-    """``-grad p / rho`` of eq 19 (N, dim) [m s^-2]: ``-sum_j m_j (p_i/rho_i^2 + p_j/rho_j^2) grad_i W_ij``."""
-    out = np.zeros((pairs.n, pairs.dim))
-    _pressure_acc(np.asarray(p, float), np.asarray(m, float), np.asarray(rho, float), pairs.indptr, pairs.j,
-                  pairs.xij, pairs.r, pairs.dwdr, out)
-    return out
-
-
-@njit(cache=True, parallel=True)
-def _viscous_acc(v, m, rho, mu, indptr, j, sign, xij, r, dwdr, eta2, out):
-    n = indptr.size - 1
-    dim = xij.shape[1]
-    for i in prange(n):
-        for a in range(dim):
-            out[i, a] = 0.0
-        for k in range(indptr[i], indptr[i + 1]):
-            if r[k] <= 0.0:
-                continue
-            jj = j[k]
-            rs = rho[i] + rho[jj]
-            # x_ij . grad_i W = r dW/dr
-            c = 4.0 * m[jj] * (mu[i] + mu[jj]) * r[k] * dwdr[k] / (rs * rs * (r[k] * r[k] + eta2))
-            for a in range(dim):
-                out[i, a] += c * (v[i, a] - v[jj, a] * sign[k, a])
-
-
-def viscous_acceleration(v, m, rho, mu, pairs: PairList, eta: float) -> np.ndarray:
-    """Viscous term of eq 20 (Morris et al. 1997 form, paper ref [12]) (N, dim) [m s^-2];
-    ``mu`` Pa s, ``eta`` m (``0.1 h`` usual)."""
-    out = np.zeros((pairs.n, pairs.dim))
-    _viscous_acc(np.asarray(v, float), np.asarray(m, float), np.asarray(rho, float),
-                 np.broadcast_to(np.asarray(mu, float), (pairs.n,)).copy(), pairs.indptr, pairs.j, pairs.sign,
-                 pairs.xij, pairs.r, pairs.dwdr, float(eta) ** 2, out)
-    return out
-
-
-@njit(cache=True, parallel=True)
 def _ppe(vol, rho, indptr, j, r, dwdr, eta2, fixed, c, diag):
     n = indptr.size - 1
     for i in prange(n):
@@ -209,7 +156,7 @@ def divergence_matrix(vol, pairs: PairList) -> sp.csr_matrix:
 
 
 def gradient_matrix(m, rho, pairs: PairList) -> sp.csr_matrix:
-    """Sparse ``G`` (N*dim, N) with ``(G p).reshape(N, dim)`` equal to :func:`pressure_acceleration`."""
+    """Sparse ``G`` (N*dim, N) with ``(G p).reshape(N, dim)`` equal to :func:`~dropsph.physics.momentum.pressure_acceleration`."""
     n, dim = pairs.n, pairs.dim
     grad = pairs.xij * np.where(pairs.r > 0, pairs.dwdr / np.where(pairs.r > 0, pairs.r, 1.0), 0.0)[:, None]
     mj = m[pairs.j][:, None]

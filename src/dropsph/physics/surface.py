@@ -64,6 +64,15 @@ def surface_weight(x, vol, condensed, pairs: PairList, spacing: float, cutoff_sp
     return np.where(condensed, np.maximum(s, 0.0), 0.0), grad_c, kappa
 
 
+def surface_areas(x, vol, present, pairs: PairList, spacing: float, cutoff_spacings: float):
+    """Effective surface area of every particle, ``A_i = V_i s_i`` (eq 12-13) [m^(dim-1)], zero where
+    not ``present``, and the curvature ``kappa`` (N,) [m^-1]; colour 1 on the ``present`` particles
+    with volumes ``vol`` [m^dim].  The one area function of the fixed particles, the evaporation of
+    moving ones and the suspension's outline."""
+    s, _, kappa = surface_weight(x, vol, present, pairs, spacing, cutoff_spacings)
+    return np.where(present, s * vol, 0.0), kappa
+
+
 def _curvature_signed(x, grad_c, vol, h, pairs, active):
     """Total curvature ``-div n`` [m^-1] on the surface band, honouring mirror signs of ghosts."""
     gn = np.linalg.norm(grad_c, axis=1)

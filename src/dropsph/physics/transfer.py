@@ -26,6 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..properties import MW_AIR, MW_WATER, R_GAS, air, latent_heat
+from .vapour_pressure import partial_pressure
 
 
 @dataclass(frozen=True)
@@ -85,7 +86,7 @@ class TransferLaw:
     @property
     def vapour_pressure_far(self) -> float:
         """Partial pressure of vapour far from the surface [Pa] = RH * p_sat(T_inf)."""
-        return self.gas.relative_humidity * float(self.saturation_pressure(self.gas.temperature))
+        return partial_pressure(self.gas.relative_humidity, self.gas.temperature, self.saturation_pressure)
 
     def coefficients(self, T_surface: float, diameter: float | None) -> tuple[float, float]:
         """Heat and mass transfer coefficients (alpha W m^-2 K^-1, beta m s^-1) at the mean surface temperature [K]."""

@@ -48,3 +48,10 @@ class Raoult:
 
     def __call__(self, T_K):
         return self.mole_fraction * self.pure(T_K)
+
+
+def partial_pressure(relative_humidity: float, T_K: float, saturation) -> float:
+    """Vapour partial pressure [Pa] of a gas at ``T_K`` [K] of ``relative_humidity`` (0-1), over the
+    pure liquid's saturation-pressure model ``saturation(T)``: ``RH p_sat(T)``.  The one conversion
+    of a relative humidity, used by the surface law (eq 15) and the porous layer's far field."""
+    return relative_humidity * float(saturation(T_K))

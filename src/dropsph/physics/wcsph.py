@@ -22,7 +22,8 @@ import numpy as np
 
 from ..kernels import smoothing_length
 from ..neighbours import Boundaries, build_pairs
-from .projection import divergence, pressure_acceleration, viscous_acceleration
+from .momentum import pressure_acceleration, viscous_acceleration
+from .projection import divergence
 
 
 def tait_pressure(rho, rho0: float, sound_speed: float, gamma: float = 7.0):

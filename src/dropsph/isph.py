@@ -32,8 +32,8 @@ from .neighbours import Boundaries, build_pairs
 from .operators import density_summation
 from .particles import Particles, Phase
 from .physics.pairwise import cohesion_acceleration
-from .physics.projection import (PressureSolver, divergence, exact_projection_operator, free_surface, ppe_matrix,
-                                 pressure_acceleration, viscous_acceleration)
+from .physics.momentum import pressure_acceleration, viscous_acceleration
+from .physics.projection import PressureSolver, divergence, exact_projection_operator, free_surface, ppe_matrix
 from .physics.rigid import RigidBodies
 from .physics.shifting import shifting_displacement
 
@@ -103,7 +103,7 @@ class FlowSolver:
         state["_pairs_cache"], state["last"] = None, {}
         return state
 
-    def _pairs_at(self, x, active):
+    def pairs_at(self, x, active):
         """Neighbour pairs at positions ``x`` among ``active`` particles; the last list is kept, so
         the time-step limit, the predictor and the evaporation of the previous step share it."""
         c = self._pairs_cache
@@ -113,9 +113,14 @@ class FlowSolver:
         self._pairs_cache = (x.copy(), active.copy(), pairs)
         return pairs
 
-    def _active(self):
+    def active(self) -> np.ndarray:
+        """The particles that take part in the flow (liquid and solid) (N,) bool."""
         ph = self.p.phase
         return (ph == Phase.LIQUID) | (ph == Phase.SOLID)
+
+    def pairs(self):
+        """The neighbour pairs of the current positions among the active particles (kept, see :meth:`pairs_at`)."""
+        return self.pairs_at(self.p.x, self.active())
 
     def accelerations(self, pairs) -> np.ndarray:
         p, m = self.p, self.models
@@ -128,8 +133,8 @@ class FlowSolver:
 
     def step(self, dt: float) -> None:
         p, m = self.p, self.models
-        active = self._active()
-        pairs = self._pairs_at(p.x, active)
+        active = self.active()
+        pairs = self.pairs_at(p.x, active)
         moving = active & ~self.fixed
         v_star = p.v + dt * np.where(moving[:, None], self.accelerations(pairs), 0.0)
         x_star = p.x + dt * v_star
@@ -165,7 +170,7 @@ class FlowSolver:
             x_new = np.where(self.fixed[:, None], p.x, x_new)
         if m.evaporation is not None:
             p.x = x_new
-            m.evaporation.apply(p, self._pairs_at(x_new, active), dt)
+            m.evaporation.apply(p, self.pairs_at(x_new, active), dt)
         self.last = {"div_predictor": div_star, "free": free, "pairs": pairs_s, "v_star": v_star, "x_star": x_star}
         p.x, p.v, self.pressure = x_new, v_new, pres
         self.t += dt
@@ -182,9 +187,9 @@ class FlowSolver:
         nu = m.viscosity / m.density
         if nu > 0:
             dt = min(dt, visc * self.h * self.h / nu)
-        active = self._active()
+        active = self.active()
         if np.any(active):
-            a = self.accelerations(self._pairs_at(p.x, active))
+            a = self.accelerations(self.pairs_at(p.x, active))
             moving = active & ~self.fixed
             amax = float(np.max(np.linalg.norm(a[moving], axis=1))) if np.any(moving) else 0.0
             if amax > 0:

@@ -1,4 +1,4 @@
-"""SPH time loop for heat and mass transfer of fixed particles (paper Figure 1 setting).
+"""Fixed-particle SPH: heat and mass transfer of particles that do not move (paper Figure 1 setting).
 
 One step, in this fixed order:
 
@@ -20,18 +20,19 @@ Particles do not move, so the neighbour lists are built once.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.linalg import LinearOperator, cg
 
 from .kernels import smoothing_length
+from .loop import integrate
 from .neighbours import Boundaries, build_pairs
 from .operators import lattice_laplacian_factor
 from .particles import Particles, Phase
 from .physics.heat import conduction_matrix, conduction_rate, max_explicit_dt
-from .physics.surface import moved_surface_area, surface_calibration, surface_weight
+from .physics.surface import moved_surface_area, surface_areas, surface_calibration
 from .physics.transfer import TransferLaw
 from .properties import LiquidProperties
 
@@ -72,14 +73,6 @@ class Models:
             raise ValueError(f"Models.max_mass_change: must be in (0, 0.5], got {self.max_mass_change}")
         if not 2.0 <= self.cutoff_spacings <= 5.0:
             raise ValueError(f"Models.cutoff_spacings: must be 2-5, got {self.cutoff_spacings}")
-
-
-@dataclass
-class State:
-    """Observables after a step (see :meth:`Simulation.observe`)."""
-
-    t: float
-    values: dict = field(default_factory=dict)
 
 
 class Simulation:
@@ -157,10 +150,9 @@ class Simulation:
             p = self.p
             present = p.condensed & (p.m > 0)
             if self._geometry_cache is None or not np.array_equal(self._geometry_cache[0], present):
-                s, _, kappa = surface_weight(p.x, self.vol0, present, self.pairs, p.spacing, self.models.cutoff_spacings)
-                self._geometry_cache = (present, s, kappa)  # changes only when a particle leaves
-            _, s, kappa = self._geometry_cache
-            area = np.where(present, s * self.vol0, 0.0)
+                area, kappa = surface_areas(p.x, self.vol0, present, self.pairs, p.spacing, self.models.cutoff_spacings)
+                self._geometry_cache = (present, area, kappa)  # changes only when a particle leaves
+            _, area, kappa = self._geometry_cache
             area = moved_surface_area(area, kappa, np.where(present, self.vol0, 0.0), p.m / self.m0, self.pairs,
                                 p.spacing, self.models.cutoff_spacings)
             self._surface = np.where(p.liquid & present, area, 0.0)
@@ -241,7 +233,6 @@ class Simulation:
         q[live] = w * qa / mc
         dq[live] = w * slope / mc
         mdot[live] = w * ma
-        self.coefficients = (alpha, beta)
         self._T_face = np.full(n, np.nan)
         self._T_face[live] = T_face
         return q, mdot, dq
@@ -317,21 +308,10 @@ class Simulation:
             raise RuntimeError(f"implicit conduction solve did not converge at t = {self.t:.6g} s (info {info})")
         return x
 
-    def run(self, t_end: float, every: float | None = None, callback=None) -> list[dict]:
-        """Step to ``t_end`` [s]; returns :meth:`observe` rows at ``t = 0, every, 2 every, ...``
-        (only the start and the end when ``every`` is None); ``callback(sim)`` after each row."""
-        rows = [self.observe()]
-        every = t_end - self.t if every is None else every
-        if not every > 0:
-            raise ValueError(f"output interval must be > 0 s, got {every}")
-        while self.t < t_end - 1e-12 * max(1.0, t_end):
-            t_out = min(self.t + every, t_end)
-            while self.t < t_out - 1e-12 * max(1.0, t_out):
-                self.step(min(self.stable_dt(), t_out - self.t))
-            rows.append(self.observe())
-            if callback is not None:
-                callback(self)
-        return rows
+    def run(self, t_end: float, every: float | None = None) -> list[dict]:
+        """Step to ``t_end`` [s] by :func:`dropsph.loop.integrate`; returns :meth:`observe` rows at
+        the start and every ``every`` [s] after it (only the start and the end when None)."""
+        return integrate(self, t_end, every)
 
     # --- observables ----------------------------------------------------------------------
     def observe(self) -> dict:

@@ -1,0 +1,223 @@
+"""The paper's 2-D suspension droplet (Figures 2 and 3), ``geometry.kind = "suspension"``.
+
+A disc of liquid particles on a square lattice (spacing ``l0``) with solid discs of a given
+diameter placed on a coarser square lattice (pitch) inside it; each solid disc is one rigid body
+of the same density as the liquid.  Cohesion and wetting by the pair force of eq 22 with strength
+``s`` [m s^-2] and the phase-pair factors; drying with the paper's scaling (``layers`` particle
+layers per second from a flat surface); moving particles by :class:`~dropsph.isph.FlowSolver`.
+
+History rows (``history.csv``) of a suspension run, one per output time:
+
+``liquid_mass_kg`` (per metre depth in 2-D), ``liquid_mass_fraction`` (of the initial liquid),
+``evaporated_mass_kg``, ``evaporation_rate_kg_s`` (mean over the last output interval),
+``normalised_drying_rate`` (that rate over the rate of a pure liquid disc of the droplet's
+current condensed area, ``m'' 2 pi R_eq``: 1 in the first drying period, falling when solids
+cover the surface), ``surface_solid_fraction``, ``solid_cluster_count``, ``mean_cluster_size``,
+``largest_cluster``, ``porosity``, ``mean_pore_size_m``, ``liquid_particles``, ``steps``.
+
+The summary adds ``first_period_end_s``: the first output time at which the normalised drying
+rate falls below ``morphology.first_period_threshold`` (NaN while it has not).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..config import Case
+from ..isph import FlowModels, FlowSolver
+from ..lattice import ball
+from ..loop import grown_box
+from ..morphology import pore_structure, solid_clusters, surface_solid_fraction
+from ..particles import Particles, Phase
+from ..physics.evaporation import ScaledEvaporation, scaled_flux
+from ..physics.pairwise import strength_table
+from ..physics.surface import surface_areas
+from .base import ALL, CaseJob, Scenario
+
+MORPHOLOGY_KEYS = ("liquid_mass_fraction", "porosity", "mean_pore_size_m", "solid_cluster_count", "mean_cluster_size",
+                   "largest_cluster", "surface_solid_fraction", "first_period_end_s")
+
+
+def suspension_particles(radius_spacings: float = 20.0, spacing: float = 0.25e-3, solid_diameter_spacings: float = 4.0,
+                         solid_pitch_spacings: float = 7.0, density: float = 998.0) -> Particles:
+    """Liquid disc of ``radius_spacings`` with solid discs (rigid bodies, ``body`` index) on a
+    square lattice of ``solid_pitch_spacings``, all at least two spacings inside the surface."""
+    x = ball(radius_spacings * spacing, spacing, 2)
+    body = np.full(len(x), -1, dtype=np.int64)
+    pitch = solid_pitch_spacings * spacing
+    r_solid = 0.5 * solid_diameter_spacings * spacing
+    n = int(radius_spacings // solid_pitch_spacings) + 1
+    centres = [(i * pitch, j * pitch) for i in range(-n, n + 1) for j in range(-n, n + 1)]
+    centres = [c for c in centres if np.hypot(*c) + r_solid < (radius_spacings - 2.0) * spacing]
+    # odd diameters centre the disc on a particle, even ones between four particles
+    shift = 0.0 if int(round(solid_diameter_spacings)) % 2 else 0.5 * spacing
+    b = 0
+    for c in centres:
+        inside = (np.linalg.norm(x - np.asarray(c) - shift, axis=1) < r_solid + 1e-9 * spacing) & (body < 0)
+        if np.any(inside):
+            body[inside] = b
+            b += 1
+    phase = np.where(body >= 0, Phase.SOLID, Phase.LIQUID).astype(np.int8)
+    return Particles.from_arrays(x, phase, spacing, 300.0, density, body=body)
+
+
+def suspension_droplet(radius_spacings: float = 20.0, spacing: float = 0.25e-3, solid_diameter_spacings: float = 4.0,
+                       solid_pitch_spacings: float = 7.0, cohesion: float = 1.0, liquid_solid: float = 1.2,
+                       solid_solid: float = 1.0, liquid_liquid: float = 1.0, density: float = 998.0,
+                       viscosity: float = 1e-3, layers_per_s: float = 5.0, shifting: float = 0.0,
+                       relax: float = 0.0, cutoff_spacings: float = 3.1) -> FlowSolver:
+    """A ready-to-run :class:`~dropsph.isph.FlowSolver` of a 2-D suspension droplet.
+
+    Lengths in spacings except ``spacing`` [m]; ``cohesion`` is ``s`` [m s^-2]; ``liquid_solid``,
+    ``solid_solid``, ``liquid_liquid`` its phase-pair factors; ``density`` kg m^-3, ``viscosity``
+    Pa s; ``layers_per_s`` the drying-rate scaling (0: no drying)."""
+    p = suspension_particles(radius_spacings, spacing, solid_diameter_spacings, solid_pitch_spacings, density)
+    evaporation = (ScaledEvaporation(flux=scaled_flux(spacing, density, layers=layers_per_s), cutoff_spacings=cutoff_spacings)
+                   if layers_per_s > 0 else None)
+    models = FlowModels(density=density, viscosity=viscosity, shifting=shifting, relax=relax,
+                        cohesion=strength_table(cohesion, liquid_liquid=liquid_liquid, solid_solid=solid_solid,
+                                                liquid_solid=liquid_solid),
+                        evaporation=evaporation, cutoff_spacings=cutoff_spacings)
+    return FlowSolver(p, models)
+
+
+def build_suspension(case: Case) -> FlowSolver:
+    """The :class:`~dropsph.isph.FlowSolver` of a suspension case."""
+    g, f = case.geometry, case.flow
+    return suspension_droplet(
+        radius_spacings=g.radius_m / g.spacing_m, spacing=g.spacing_m, solid_diameter_spacings=g.solid_diameter_spacings,
+        solid_pitch_spacings=g.solid_pitch_spacings, cohesion=f.cohesion_m_s2, liquid_solid=f.liquid_solid,
+        solid_solid=f.solid_solid, liquid_liquid=f.liquid_liquid, density=f.density_kg_m3, viscosity=f.viscosity_Pa_s,
+        layers_per_s=case.drying.layers_per_s, shifting=f.shifting, relax=f.relax,
+        cutoff_spacings=case.numerics.cutoff_spacings)
+
+
+def outline_areas(solver: FlowSolver) -> np.ndarray:
+    """Surface area of every condensed particle (liquid and solid) [m^(dim-1)], from the colour with
+    the particles' flow volumes (the droplet outline that the gas would see)."""
+    p = solver.p
+    area, _ = surface_areas(p.x, solver.flow_mass / p.rho, p.condensed, solver.pairs(), p.spacing,
+                            solver.models.cutoff_spacings)
+    return area
+
+
+def first_period_end(t, normalised_rate, threshold: float) -> float:
+    """First time [s] at which the normalised drying rate falls below ``threshold`` (NaN if never)."""
+    t, r = np.asarray(t, float), np.asarray(normalised_rate, float)
+    below = np.flatnonzero(r < threshold)
+    return float(t[below[0]]) if below.size else float("nan")
+
+
+class SuspensionJob(CaseJob):
+    """A suspension run; its rows are the morphology history of the module docstring."""
+
+    def __init__(self, case: Case):
+        solver = build_suspension(case)
+        super().__init__(case, solver, domain=grown_box(solver.p.x, 20.0))  # no walls: only a particle flung far out
+        p = solver.p
+        self.liquid0 = float(p.m[p.liquid].sum())
+        self.flux = scaled_flux(p.spacing, case.flow.density_kg_m3, layers=case.drying.layers_per_s)
+        self.last = None
+
+    def evaporated(self) -> float:
+        ev = self.model.models.evaporation
+        return float(ev.evaporated) if ev is not None else 0.0
+
+    def observe(self) -> dict:
+        """The history row of the current state; its surface areas, cluster sizes and pore
+        structure are kept (``area``, ``sizes``, ``pores``) for the snapshot and the summary."""
+        s, p, mo = self.model, self.model.p, self.case.morphology
+        area = self.area = outline_areas(s)
+        cond = p.condensed
+        liquid_mass = float(p.m[p.liquid].sum())
+        evaporated = self.evaporated()
+        if self.last is None or s.t <= self.last[0]:
+            rate = float(self.flux * area[p.liquid].sum())  # the instantaneous rate at the start
+        else:
+            rate = (evaporated - self.last[1]) / (s.t - self.last[0])
+        self.last = (s.t, evaporated)
+        cond_area = float(np.sum(s.flow_mass[cond] / p.rho[cond]))
+        r_eq = np.sqrt(cond_area / np.pi)
+        reference_rate = self.flux * 2.0 * np.pi * r_eq
+        sizes = self.sizes = solid_clusters(p.x, p.body, p.phase, p.spacing, mo.contact_spacings)
+        pores = self.pores = pore_structure(p.x, p.phase, p.spacing, mo.voxels_per_spacing, mo.closing_spacings)
+        T = float(self.case.initial.temperature_K)
+        return {
+            "t_s": s.t, "liquid_mass_kg": liquid_mass, "equivalent_radius_m": r_eq,
+            "T_min_K": T, "T_mean_K": T, "T_max_K": T, "T_surface_K": T,
+            "evaporation_rate_kg_s": rate, "evaporated_mass_kg": evaporated,
+            "liquid_mass_fraction": liquid_mass / self.liquid0 if self.liquid0 > 0 else float("nan"),
+            "normalised_drying_rate": rate / reference_rate if reference_rate > 0 else float("nan"),
+            "surface_solid_fraction": surface_solid_fraction(area, p.phase),
+            "solid_cluster_count": int(sizes.size), "mean_cluster_size": float(sizes.mean()) if sizes.size else float("nan"),
+            "largest_cluster": int(sizes[0]) if sizes.size else 0,
+            "porosity": pores.porosity, "mean_pore_size_m": pores.mean_pore_size_m,
+            "liquid_particles": int(np.count_nonzero(p.liquid)), "steps": s.steps,
+        }
+
+    def fields(self) -> dict:
+        """Snapshot fields of the state last observed."""
+        s, p = self.model, self.model.p
+        return {"x": p.x, "v": p.v, "m": p.m, "phase": p.phase, "body": p.body, "pressure": s.pressure,
+                "surface_area": self.area}
+
+    def arrays(self):
+        s = self.model
+        return {"position": s.p.x, "velocity": s.p.v, "mass": s.p.m, "pressure": s.pressure}
+
+    def positions(self):
+        return self.model.p.x
+
+    def summary(self) -> dict:
+        """Morphology numbers of the last observed state plus the first-period end and the distributions."""
+        case, rows = self.case, self.rows
+        p, mo = self.model.p, case.morphology
+        last = rows[-1]
+        sizes, pores = self.sizes, self.pores
+        t = [r["t_s"] for r in rows]
+        return {
+            "case": case.name, "model": case.model, "t_end_s": float(last["t_s"]),
+            "liquid_mass_fraction": last["liquid_mass_fraction"],
+            "porosity": pores.porosity, "mean_pore_size_m": pores.mean_pore_size_m,
+            "solid_cluster_count": int(sizes.size), "mean_cluster_size": float(sizes.mean()) if sizes.size else float("nan"),
+            "largest_cluster": int(sizes[0]) if sizes.size else 0,
+            "surface_solid_fraction": last["surface_solid_fraction"],
+            "first_period_end_s": first_period_end(t, [r["normalised_drying_rate"] for r in rows], mo.first_period_threshold),
+            "solid_bodies": int(p.body.max()) + 1 if p.body.size and p.body.max() >= 0 else 0,
+            "solid_area_fraction": float(np.count_nonzero(p.phase == Phase.SOLID) / p.n),
+            "cluster_sizes": [int(v) for v in sizes],
+            "pore_size_distribution": {"diameter_m": [float(v) for v in pores.pore_diameters_m],
+                                       "volume_fraction": [float(v) for v in pores.pore_volume_fraction]},
+            "final_T_surface_K": float(case.initial.temperature_K), "final_T_mean_K": float(case.initial.temperature_K),
+            "steps": self.model.steps, "particles": self.model.p.n,
+        }
+
+
+class Suspension(Scenario):
+    kind = "suspension"
+    description = "2-D droplet of liquid and rigid solids with moving particles (paper Figures 2-3)"
+    reads = {"geometry": {"kind", "radius_m", "spacing_m", "solid_diameter_spacings", "solid_pitch_spacings"},
+             "flow": ALL, "drying": ALL, "morphology": ALL, "numerics": ALL}
+    summary_keys = MORPHOLOGY_KEYS + ("wall_s",)
+    products = ("snapshots.png",)
+
+    def check(self, case):
+        super().check(case)
+        g = case.geometry
+        n = g.radius_m / g.spacing_m
+        if not 4 <= n <= 100:
+            raise ValueError(f"geometry.radius_m: a suspension needs 4-100 spacings per radius (got {n:.3g})")
+        if g.solid_pitch_spacings < g.solid_diameter_spacings:
+            raise ValueError("geometry.solid_pitch_spacings: must be at least geometry.solid_diameter_spacings")
+
+    def job(self, case):
+        return SuspensionJob(case)
+
+    def figures(self, case, rows, folder):
+        from ..plotting import suspension_history_figure, suspension_snapshots_figure
+
+        suspension_history_figure({case.name: rows}, folder / "history.png")
+        suspension_snapshots_figure({case.name: folder / "snapshots.h5"}, folder / "snapshots.png")
+
+
+SUSPENSION = Suspension()
