@@ -30,7 +30,8 @@ from .kernels import smoothing_length
 from .loop import integrate
 from .neighbours import Boundaries, build_pairs
 from .operators import lattice_laplacian_factor
-from .particles import Particles, Phase
+from .particles import Particles
+from .physics.evaporation import remove_mass
 from .physics.heat import conduction_matrix, conduction_rate, max_explicit_dt
 from .physics.surface import moved_surface_area, surface_areas, surface_calibration
 from .physics.transfer import TransferLaw
@@ -275,13 +276,7 @@ class Simulation:
             T_new = p.T + dt * dT
         else:
             T_new = self._implicit_temperature(dt, heat_src, dq)
-        m_old = p.m.copy()
-        m_new = p.m - dt * mdot
-        gone = p.liquid & (m_new <= 0.0)
-        m_new = np.where(gone, 0.0, m_new)
-        self.evaporated_mass += float(np.sum(m_old - m_new))
-        p.m = m_new
-        p.phase = np.where(gone, np.int8(Phase.REMOVED), p.phase).astype(np.int8)
+        self.evaporated_mass += remove_mass(p, dt * mdot)
         p.T = np.where(p.m > 0, T_new, p.T)
         self._surface = None
         self._rates = None

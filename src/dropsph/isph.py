@@ -32,6 +32,7 @@ from .neighbours import Boundaries, build_pairs
 from .operators import density_summation
 from .particles import Particles, Phase
 from .physics.pairwise import cohesion_acceleration
+from .physics.evaporation import remove_mass
 from .physics.momentum import pressure_acceleration, viscous_acceleration
 from .physics.projection import PressureSolver, divergence, exact_projection_operator, free_surface, ppe_matrix
 from .physics.rigid import RigidBodies
@@ -170,7 +171,7 @@ class FlowSolver:
             x_new = np.where(self.fixed[:, None], p.x, x_new)
         if m.evaporation is not None:
             p.x = x_new
-            m.evaporation.apply(p, self.pairs_at(x_new, active), dt)
+            m.evaporation.evaporated += remove_mass(p, m.evaporation.loss(p, self.pairs_at(x_new, active), dt))
         self.last = {"div_predictor": div_star, "free": free, "pairs": pairs_s, "v_star": v_star, "x_star": x_star}
         p.x, p.v, self.pressure = x_new, v_new, pres
         self.t += dt

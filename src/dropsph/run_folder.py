@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import csv
 import hashlib
+import io
 import json
 import math
 import os
@@ -108,7 +109,7 @@ def _history_line(row: dict, cols: list[str]) -> str:
 
 
 def write_history(path: Path, rows: list[dict]) -> None:
-    """``history.csv`` with one row per output time, written atomically."""
+    """``history.csv`` with one row per output time (missing values NaN), written atomically."""
     cols = history_columns(rows)
     atomic_text(path, ",".join(cols) + "\n" + "".join(_history_line(r, cols) for r in rows))
 
@@ -122,17 +123,17 @@ def read_history(path: Path) -> dict[str, np.ndarray]:
 
 
 def write_table(path: Path, rows: list[dict]) -> None:
-    """A CSV of ``rows`` (columns in order of first appearance; None and missing as empty), atomically."""
+    """A CSV of ``rows`` with columns in order of first appearance (None and missing as empty;
+    text quoted where it needs it), written atomically (``sweep.csv``)."""
     cols: list[str] = []
     for r in rows:
         cols += [k for k in r if k not in cols]
-    tmp = _tmp(Path(path))
-    with open(tmp, "w", newline="") as f:
-        w = csv.writer(f)
-        w.writerow(cols)
-        for r in rows:
-            w.writerow(["" if r.get(c) is None else r.get(c, "") for c in cols])
-    os.replace(tmp, path)
+    out = io.StringIO()
+    w = csv.writer(out, lineterminator="\n")
+    w.writerow(cols)
+    for r in rows:
+        w.writerow(["" if r.get(c) is None else r.get(c, "") for c in cols])
+    atomic_text(path, out.getvalue())
 
 
 class HistoryLog:

@@ -52,14 +52,21 @@ class ScaledEvaporation:
         area, _ = surface_areas(p.x, vol0, p.condensed & (p.m > 0), pairs, p.spacing, self.cutoff_spacings)
         return np.where(p.liquid, area, 0.0)
 
-    def apply(self, particles, pairs: PairList, dt: float) -> np.ndarray:
-        """Remove ``dt A_i m''`` of mass from the liquid particles; returns the areas used."""
-        p = particles
-        area = self.areas(p, pairs)
-        m_new = p.m - dt * area * self.flux
-        gone = p.liquid & (m_new <= 0.0)
-        m_new = np.where(gone, 0.0, m_new)
-        self.evaporated += float(np.sum(p.m - m_new))
-        p.m = m_new
-        p.phase = np.where(gone, np.int8(Phase.REMOVED), p.phase).astype(np.int8)
-        return area
+    def loss(self, particles, pairs: PairList, dt: float) -> np.ndarray:
+        """Mass [kg] each liquid particle loses in a step of ``dt`` [s], ``dt A_i m''`` (N,)."""
+        return dt * self.areas(particles, pairs) * self.flux
+
+
+def remove_mass(particles, loss: np.ndarray) -> float:
+    """Take ``loss`` [kg] (N,) from the particles' masses: a liquid particle whose mass reaches zero
+    is removed (phase REMOVED, mass 0) and only the mass it had is booked.  Returns the mass
+    evaporated [kg], so that the liquid lost equals the mass evaporated to round-off.  The one
+    mass update of the fixed-particle model and the moving particles."""
+    p = particles
+    m_new = p.m - loss
+    gone = p.liquid & (m_new <= 0.0)
+    m_new = np.where(gone, 0.0, m_new)
+    evaporated = float(np.sum(p.m - m_new))
+    p.m = m_new
+    p.phase = np.where(gone, np.int8(Phase.REMOVED), p.phase).astype(np.int8)
+    return evaporated
