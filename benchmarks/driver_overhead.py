@@ -3,9 +3,11 @@
 For two built-in cases, the same steps are taken twice: by calling the job's step alone, and
 through ``drive`` into a run folder (the state pickled at the start of every output interval,
 health checks after every step, history rows, snapshot files, checkpoints every
-``run.checkpoint_wall_s``).  Prints one JSON line per case with
-the medians of 3 repeats: ``bare_s``, ``driven_s``, their ``ratio``, ``steps`` and the size and
-write time of one checkpoint.
+``run.checkpoint_wall_s``).  Prints one JSON line per case with the medians of the repeats:
+``bare_s``, ``driven_s``, ``ratio`` (median of the ratios of the back-to-back pairs, with their
+range), ``loop_ratio`` (within each driven run: its wall time over the time spent in the steps
+themselves, which no other load on the machine between two runs disturbs), ``overhead_us_per_step``,
+``steps`` and the size and write time of one checkpoint.
 
     python benchmarks/driver_overhead.py [--repeats 3]
 """
@@ -17,13 +19,28 @@ import json
 import statistics
 import tempfile
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
-from dropsph.loop import drive
+from dropsph.loop import StepPolicy, drive
 from dropsph.run_folder import CHECKPOINT, RunFolder, write_checkpoint
 from dropsph.scenarios import builtin_case, case_toml, scenario_of
 
 CASES = {"porous-layer": ("run.t_end_s=10.0",), "suspension-large-strong": ("run.t_end_s=0.2",)}
+
+
+@dataclass(frozen=True)
+class Timed(StepPolicy):
+    """The case's step policy, adding the time of every step to ``Timed.spent`` [s]."""
+
+    spent = 0.0  # class attribute: not part of the pickled job
+
+    def step(self, model, t_out):
+        t0 = time.perf_counter()
+        try:
+            return super().step(model, t_out)
+        finally:
+            Timed.spent += time.perf_counter() - t0
 
 
 def make_job(case):
@@ -39,8 +56,12 @@ def bare(case) -> tuple[float, int]:
     return time.perf_counter() - t0, job.steps
 
 
-def driven(case) -> tuple[float, int, float, int]:
+def driven(case) -> tuple[float, int, float, int, float]:
+    """Wall time through the loop, steps, checkpoint write time and size, and the time spent in
+    the steps themselves (``job.advance``) during that run."""
     job = make_job(case)
+    job.policy = Timed(job.policy.dt_max, job.policy.dt_fixed, job.policy.dt_min)
+    Timed.spent = 0.0
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
         folder = RunFolder.create(Path(tmp) / "run", case_toml(case), wall_s=case.run.checkpoint_wall_s)
@@ -50,7 +71,7 @@ def driven(case) -> tuple[float, int, float, int]:
         write_checkpoint(Path(tmp), job, case_toml(case))
         ck = time.perf_counter() - t1
         size = (Path(tmp) / CHECKPOINT).stat().st_size
-    return wall, job.steps, ck, size
+    return wall, job.steps, ck, size, Timed.spent
 
 
 def main() -> None:
@@ -60,17 +81,21 @@ def main() -> None:
     for name, overrides in CASES.items():
         case = builtin_case(name, overrides)
         bare(case.model_copy(update={}))  # compile and warm
-        b, d, ck, size, steps = [], [], [], 0, 0
+        b, d, ck, split, size, steps = [], [], [], [], 0, 0
         for _ in range(args.repeats):
             w, steps = bare(case)
             b.append(w)
-            w, steps2, c, size = driven(case)
+            w, steps2, c, size, inside = driven(case)
             assert steps2 == steps
             d.append(w)
             ck.append(c)
+            split.append(w / inside)
+        pairs = [dv / bv for bv, dv in zip(b, d)]  # bare and driven alternate: each pair shares the machine's load
         print(json.dumps({"benchmark": "driver_overhead", "case": name, "t_end_s": case.run.t_end_s, "steps": steps,
                           "bare_s": statistics.median(b), "driven_s": statistics.median(d),
-                          "ratio": statistics.median(d) / statistics.median(b),
+                          "ratio": statistics.median(pairs), "ratio_range": [min(pairs), max(pairs)],
+                          "loop_ratio": statistics.median(split), "loop_ratio_range": [min(split), max(split)],
+                          "overhead_us_per_step": 1e6 * (statistics.median(d) - statistics.median(b)) / steps,
                           "checkpoint_write_s": statistics.median(ck), "checkpoint_bytes": size}))
 
 

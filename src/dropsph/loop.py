@@ -31,6 +31,7 @@ import pickle
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 
 class NumericalFailure(RuntimeError):
@@ -149,18 +150,20 @@ class MemoryRecorder:
         return None
 
 
+@njit(cache=True)
+def _all_finite(a) -> bool:
+    for v in a:
+        if not np.isfinite(v):
+            return False
+    return True
+
+
 def health(job: Job) -> str | None:
-    """What is wrong with the state after a step, or None.  A sum is finite only when every term
-    is, so the common case costs one pass per field."""
-    arrays = job.arrays()
-    with np.errstate(invalid="ignore", over="ignore"):
-        finite = [np.isfinite(np.sum(a)) for a in arrays.values()]
-    for ok, (name, a) in zip(finite, arrays.items()):
-        if ok:
-            continue
-        a = np.asarray(a)
-        bad = ~np.isfinite(a).reshape(a.shape[0], -1).all(axis=1)
-        if np.any(bad):
+    """What is wrong with the state after a step, or None (one pass per field when all is well)."""
+    for name, a in job.arrays().items():
+        a = np.asarray(a, dtype=float)
+        if not _all_finite(a.reshape(-1)):
+            bad = ~np.isfinite(a).reshape(a.shape[0], -1).all(axis=1)
             return f"{name} is not finite at {_particles(bad)}"
     x = job.positions()
     if x is not None and job.domain is not None:
@@ -230,26 +233,28 @@ def drive(job: Job, recorder=None, progress=None) -> Job:
     if not job.rows:
         _record(job, recorder)
     dt_min = job.policy.dt_min
+    model = job.model
     while not job.done and job.k < len(job.times):
-        t_out = job.times[job.k]
+        t_out = float(job.times[job.k])
+        t_stop = t_out - 1e-12 * max(1.0, t_out)
         anchor = pickle.dumps(job, protocol=pickle.HIGHEST_PROTOCOL) if recorder.keeps_checkpoints else None
-        while job.t < t_out - 1e-12 * max(1.0, t_out):
-            t0, steps = job.t, job.steps
+        while model.t < t_stop:
+            t0, steps = model.t, model.steps
             try:
                 taken, wanted = job.advance(t_out)
             except (RuntimeError, FloatingPointError, ZeroDivisionError, ValueError) as err:
-                job.model.t, job.model.steps = t0, steps  # the message names the step that failed
+                model.t, model.steps = t0, steps  # the message names the step that failed
                 _fail(job, recorder, anchor, t_out, str(err))
             problem = health(job)
             if problem is None and not taken >= dt_min and taken < wanted * (1 - 1e-9):
                 problem = f"time step collapsed to {taken:.3g} s (numerics.dt_min_s = {dt_min:.3g} s)"
             if problem is not None:
-                job.model.t, job.model.steps = t0, steps
+                model.t, model.steps = t0, steps
                 _fail(job, recorder, anchor, t_out, problem)
             job.after_step()
             if progress is not None:
-                progress.update(job.t - t0)
-            if recorder.checkpoint_due(job.t):
+                progress.update(model.t - t0)
+            if recorder.checkpoint_due(model.t):
                 recorder.checkpoint(job)
         _record(job, recorder)
         job.k += 1
