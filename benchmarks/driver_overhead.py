@@ -23,7 +23,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from dropsph.loop import StepPolicy, drive
-from dropsph.run_folder import CHECKPOINT, RunFolder, write_checkpoint
+from dropsph.checkpoint import CHECKPOINT
+from dropsph.run_folder import RunFolder, write_checkpoint
 from dropsph.scenarios import builtin_case, case_toml, scenario_of
 
 CASES = {"porous-layer": ("run.t_end_s=10.0",), "suspension-large-strong": ("run.t_end_s=0.2",)}

@@ -91,9 +91,15 @@ def test_module_size(name):
 
 
 def _kind_comparisons(tree) -> list[int]:
-    """Lines that compare a ``.kind`` attribute or ``crust.solid_fraction`` (the old switch of the crust model)."""
+    """Lines that compare ``geometry.kind`` (also through ``geo``) or ``crust.solid_fraction`` (the
+    old switch of the crust model)."""
+    def owner(node):
+        return node.attr if isinstance(node, ast.Attribute) else node.id if isinstance(node, ast.Name) else None
+
     def names(node):
-        return isinstance(node, ast.Attribute) and (node.attr == "kind" or node.attr == "solid_fraction")
+        return isinstance(node, ast.Attribute) and (
+            (node.attr == "kind" and owner(node.value) in ("geometry", "geo"))
+            or (node.attr == "solid_fraction" and owner(node.value) == "crust"))
 
     hits = []
     for node in ast.walk(tree):
@@ -112,3 +118,5 @@ def test_case_kind_is_decided_only_by_the_registry_and_the_schema():
                 found[str(path.relative_to(SRC))] = hits
     assert found == {}
     assert _kind_comparisons(ast.parse("if case.geometry.kind == 'suspension':\n    pass\n")) == [1]
+    assert _kind_comparisons(ast.parse("x = geo.kind != 'basin' or case.crust.solid_fraction > 0\n")) == [1, 1]
+    assert _kind_comparisons(ast.parse("ok = a.dtype.kind in 'biu'\n")) == []

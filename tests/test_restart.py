@@ -115,7 +115,7 @@ def test_porous_blow_up_names_the_field(tmp_path, run_cli):
     assert read_checkpoint(Path(str(out) + ".partial")).steps > 0
 
 
-@pytest.mark.parametrize("damage", ["truncate", "foreign", "garbage"])
+@pytest.mark.parametrize("damage", ["truncate", "foreign", "garbage", "class", "version"])
 def test_damaged_checkpoint_gives_one_line(tmp_path, run_cli, damage):
     out = tmp_path / "run"
     r = run_cli("run", *POROUS, "--out", out, "--set", "numerics.dt_fixed_s=0.05", "--set", "run.t_end_s=100",
@@ -127,14 +127,71 @@ def test_damaged_checkpoint_gives_one_line(tmp_path, run_cli, damage):
     elif damage == "foreign":
         with h5py.File(ck, "w") as f:
             f["data"] = np.arange(3)
+    elif damage == "garbage":
+        with h5py.File(ck, "r+") as f:
+            del f[".job/.state/.model"]
+    elif damage == "class":  # a class outside dropsph is never looked up
+        with h5py.File(ck, "r+") as f:
+            f[".job"].attrs["kind"] = "object:os:system"
     else:
         with h5py.File(ck, "r+") as f:
-            del f["state"]
-            f["state"] = np.frombuffer(b"not a pickle at all", np.uint8)
+            f.attrs["dropsph_version"] = "0.0.1"
     r = run_cli("run", "--resume", out)
     assert r.returncode == 2
     assert len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr
     assert "checkpoint" in r.stderr
+    if damage == "version":
+        assert "written by dropsph 0.0.1" in r.stderr
+
+
+class _Payload:
+    """Unpickling this writes a file: the harmless stand-in for code planted in a checkpoint."""
+
+    def __init__(self, path):
+        self.path = str(path)
+
+    def __reduce__(self):
+        return (Path.write_text, (Path(self.path), "payload ran"))
+
+
+def _plant_pickle(partial: Path, marker: Path) -> None:
+    """A checkpoint in the pickle layout of dropsph 0.1.0's first format, carrying the payload."""
+    import pickle
+
+    blob = np.frombuffer(pickle.dumps(_Payload(marker)), np.uint8)
+    with h5py.File(partial / "checkpoint.h5", "w") as f:
+        f.attrs.update({"format": "dropsph-checkpoint-1", "dropsph_version": "0.1.0", "t_s": 0.1, "steps": 1,
+                        "rows": 1, "snapshots": 1})
+        f.create_dataset("state", data=blob)
+
+
+def test_a_planted_pickle_checkpoint_is_refused_and_never_runs(tmp_path, run_cli):
+    out = tmp_path / "run"
+    r = run_cli("run", *POROUS, "--out", out, "--set", "numerics.dt_fixed_s=0.05", "--set", "run.t_end_s=100",
+                "--set", "run.output_interval_s=10")
+    assert r.returncode == 3
+    marker = tmp_path / "payload.txt"
+    _plant_pickle(Path(str(out) + ".partial"), marker)
+    r = run_cli("run", "--resume", out)
+    assert r.returncode == 2 and "not a dropsph checkpoint of format dropsph-checkpoint-2" in r.stderr
+    assert not marker.exists()
+
+
+def test_a_planted_pickle_in_a_sweep_folder_is_ignored_and_never_runs(tmp_path):
+    from dropsph.scenarios import builtin_case, case_data, case_toml
+    from dropsph.sweep import run_one
+
+    case = builtin_case("porous-layer", POROUS[3::2] + ["run.t_end_s=0.2"])
+    folder = tmp_path / "sweep" / "runs" / "000"
+    partial = Path(str(folder) + ".partial")
+    partial.mkdir(parents=True)
+    (partial / "config.toml").write_text(case_toml(case))  # as a broken run of this case would leave it
+    marker = tmp_path / "payload.txt"
+    _plant_pickle(partial, marker)
+    result = run_one(case_data(case), str(folder))
+    assert result["status"] == "ok" and not result["skipped"]  # run again from the start
+    assert not marker.exists()
+    assert (folder / "summary.json").exists()
 
 
 def test_resume_needs_a_broken_run(tmp_path, run_cli, short_run):

@@ -8,7 +8,7 @@ calibrations).  :func:`drive` steps a job to its end::
 
     if the job is fresh: record(t = 0)
     for each output time t_out after the job's time:
-        anchor = the job, pickled                 (only when the recorder keeps checkpoints)
+        anchor = the job, pickled in memory       (only when the recorder keeps checkpoints)
         while t < t_out:
             dt = policy.step(model, t_out)        advance: the fixed step, or
                                                   min(dt_max, stable_dt, event_dt); cut at t_out

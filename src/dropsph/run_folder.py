@@ -17,40 +17,34 @@ is written beside it for ParaView, ``summary.json`` and the figures are written,
 and the parts are removed and the folder is renamed to ``OUT``.  The 1-D models write their
 profiles through the same snapshot parts.
 
-The checkpoint's state is a Python pickle inside HDF5 (with the format, the version, the time, the
-step and a hash of ``config.toml`` as attributes): resume only run folders you made.
+The checkpoint is plain data (:mod:`dropsph.checkpoint`): reading one from someone else runs no
+code, and one of another version is refused.
 """
 
 from __future__ import annotations
 
 import csv
-import hashlib
 import io
 import json
 import math
 import os
-import pickle
 import shutil
 import time
+import tomllib
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import h5py
 import numpy as np
 
+from .checkpoint import CHECKPOINT, fill_checkpoint, load_checkpoint
+from .scenarios import case_toml, validate
 from .version import __version__
-from .config import CaseError
 
-CHECKPOINT = "checkpoint.h5"
 PARTS = "snapshots.parts"
 FAILURE = "failure.txt"
-FORMAT = "dropsph-checkpoint-1"
 HISTORY_COLUMNS = ["t_s", "liquid_mass_kg", "equivalent_radius_m", "T_min_K", "T_mean_K", "T_max_K",
                    "T_surface_K", "evaporation_rate_kg_s", "evaporated_mass_kg"]
-
-
-class CheckpointError(CaseError):
-    """A checkpoint that cannot be used (missing, truncated, foreign, of another case)."""
 
 
 def partial_folder(out: str | Path) -> Path:
@@ -256,48 +250,19 @@ def _data_item(parent, file_name, path, dataset):
     item.text = f"{file_name}:{path}"
 
 
-# --- checkpoints -----------------------------------------------------------------------------
-def config_hash(config_toml: str) -> str:
-    return hashlib.sha256(config_toml.encode()).hexdigest()
-
-
+# --- checkpoints ---------------------------------------------------------------------------
 def write_checkpoint(folder: Path, job, config_toml: str) -> None:
-    """The job's full state as ``folder/checkpoint.h5`` (atomically), with ``t``, ``steps``, the
-    rows and snapshots written so far and the hash of ``config_toml`` as attributes."""
-    blob = np.frombuffer(pickle.dumps(job, protocol=pickle.HIGHEST_PROTOCOL), dtype=np.uint8)
-
-    def fill(f):
-        f.attrs.update({"format": FORMAT, "dropsph_version": __version__, "t_s": job.t, "steps": job.steps,
-                        "rows": len(job.rows), "snapshots": job.snapshots, "config_sha256": config_hash(config_toml)})
-        f.create_dataset("state", data=blob)
-
-    atomic_h5(Path(folder) / CHECKPOINT, fill)
+    """The job's full state as ``folder/checkpoint.h5`` (plain data, :mod:`dropsph.checkpoint`;
+    atomically), with ``t``, ``steps``, the rows and snapshots written so far and the hash of
+    ``config_toml`` as attributes."""
+    atomic_h5(Path(folder) / CHECKPOINT, lambda f: fill_checkpoint(f, job, config_toml, case_toml))
 
 
 def read_checkpoint(folder: Path, expected: type = object):
     """The job saved in ``folder/checkpoint.h5``; :class:`CheckpointError` (one line) if it is not
-    a readable dropsph checkpoint (holding an ``expected``) of the case in ``folder/config.toml``."""
-    path = Path(folder) / CHECKPOINT
-    try:
-        with h5py.File(path, "r") as f:
-            if f.attrs.get("format") != FORMAT or "state" not in f:
-                raise CheckpointError(f"{path}: not a dropsph checkpoint")
-            digest = f.attrs.get("config_sha256")
-            blob = f["state"][()].tobytes()
-    except FileNotFoundError:
-        raise CheckpointError(f"no checkpoint in {folder}") from None
-    except OSError as err:
-        raise CheckpointError(f"{path}: not a readable HDF5 file ({str(err).splitlines()[0]})") from None
-    try:
-        job = pickle.loads(blob)
-    except Exception as err:  # noqa: BLE001 - any unpickling error means a damaged checkpoint
-        raise CheckpointError(f"{path}: damaged checkpoint state ({type(err).__name__})") from None
-    if not isinstance(job, expected):
-        raise CheckpointError(f"{path}: not a dropsph checkpoint")
-    config = Path(folder) / "config.toml"
-    if config.exists() and config_hash(config.read_text()) != digest:
-        raise CheckpointError(f"{path}: written for another case than {config}")
-    return job
+    a readable dropsph checkpoint of this version (holding an ``expected``) of the case in
+    ``folder/config.toml``.  Reading it runs no code from the file."""
+    return load_checkpoint(folder, expected, lambda text: validate(tomllib.loads(text)))
 
 
 # --- the folder ------------------------------------------------------------------------------

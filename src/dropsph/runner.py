@@ -19,7 +19,8 @@ from pathlib import Path
 
 from .config import Case, CaseError
 from .loop import Job, drive
-from .run_folder import CHECKPOINT, PARTS, RunFolder, partial_folder, read_checkpoint, read_history, replace_folder
+from .checkpoint import CHECKPOINT
+from .run_folder import PARTS, RunFolder, partial_folder, read_checkpoint, read_history, replace_folder
 from .scenarios import case_data, case_toml, load_case, read_case_file, scenario_of, with_overrides
 
 

@@ -37,7 +37,8 @@ from typing import Any
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from .config import CaseError, resolve
-from .run_folder import CheckpointError, partial_folder, write_table
+from .checkpoint import CheckpointError
+from .run_folder import partial_folder, write_table
 from .runner import resume_case, run_case
 from .scenarios import case_data, case_toml, validate, with_overrides
 
