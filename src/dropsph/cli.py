@@ -34,8 +34,8 @@ def _cmd_run(args) -> int:
 
     progress = not args.quiet and sys.stderr.isatty()
     if args.resume:
-        if args.case or args.set or args.out:
-            raise CaseError("--resume DIR takes no case, --set or --out (the run folder holds its case)")
+        if args.case or args.set or args.out or args.force:
+            raise CaseError("--resume DIR takes no case, --set, --out or --force (the run folder holds its case)")
         res = resume_case(args.resume, progress=progress)
         case = read_case_file(res.folder / "config.toml")
     else:
@@ -46,7 +46,7 @@ def _cmd_run(args) -> int:
             apply_override(data, s)
         case = validate(data)
         out = Path(args.out) if args.out else Path("runs") / f"{case.name}-{case.model}"
-        res = run_case(case, out, progress=progress)
+        res = run_case(case, out, progress=progress, force=args.force)
     s, sc = res.summary, scenario_of(case)
     print(f"run folder: {res.folder}")
     print(f"figure:     {res.folder / 'history.png'}")
@@ -278,6 +278,8 @@ def main(argv=None) -> int:
     p.add_argument("case", nargs="?", help="built-in case name or path to a TOML case file")
     p.add_argument("--out", help="run folder (default runs/<case>-<model>)")
     p.add_argument("--resume", metavar="DIR", help="continue the killed run of folder DIR from its last checkpoint")
+    p.add_argument("--force", action="store_true",
+                   help="replace a finished run in --out (once the new one has finished), or start a broken one again")
     p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a case key, e.g. gas.temperature_K=350")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_run)

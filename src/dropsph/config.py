@@ -154,8 +154,11 @@ class Run(_Section):
 class Case(_Section):
     """A complete run description."""
 
-    name: str = Field("custom", description="case name (run folder default)")
-    description: str = Field("", description="one line shown by `dropsph cases`")
+    name: str = Field("custom", min_length=1, max_length=100, pattern=r"^\w[\w.+-]*$",
+                      description="case name (run folder default runs/<name>-<model>): letters, digits, _ . + -, "
+                                  "starting with a letter, digit or _")
+    description: str = Field("", max_length=500, pattern=r"^[^\x00-\x1f\x7f]*$",
+                             description="one line shown by `dropsph cases` (no control characters)")
     model: Literal["sph", "reference1d"] = Field("sph", description="SPH, or the 1-D reference model (default: the first model of the case kind)")
     geometry: Geometry = Geometry()
     flow: Flow = Flow()
@@ -184,12 +187,18 @@ class CaseError(ValueError):
     """A case file or override that cannot be used; the message names the key."""
 
 
+_PATTERNS = {"name": "letters, digits and _ . + - only, starting with a letter, digit or _ (it names a folder)",
+             "description": "one line without control characters"}
+
+
 def _format(err: ValidationError) -> str:
     e = err.errors()[0]
     loc = ".".join(str(p) for p in e["loc"])
     msg = e["msg"].removeprefix("Value error, ")
     if e["type"] == "extra_forbidden":
         return f"unknown key '{loc}'"
+    if e["type"] == "string_pattern_mismatch" and loc in _PATTERNS:
+        return f"{loc}: {_PATTERNS[loc]}, got {e['input']!r}"
     return f"{loc}: {msg}" if loc else msg
 
 

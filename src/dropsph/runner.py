@@ -12,12 +12,14 @@ model, lumped in temperature, writes no ``snapshots.h5``).
 from __future__ import annotations
 
 import json
+import os
 import shutil
 import time
 from dataclasses import dataclass
 from pathlib import Path
 
 from .config import Case, CaseError
+from .folder_lock import FolderLock
 from .loop import Job, drive
 from .checkpoint import CHECKPOINT
 from .run_folder import PARTS, RunFolder, partial_folder, read_checkpoint, read_history, replace_folder
@@ -42,17 +44,59 @@ def _progress(total: float, enabled: bool):
 
 
 def run(spec: str | Path | Case, out: str | Path | None = None, overrides: dict | None = None,
-        progress: bool = False, figures: bool = True) -> RunResult:
+        progress: bool = False, figures: bool = True, force: bool = False) -> RunResult:
     """Run a built-in case, a case file or a :class:`~dropsph.config.Case` (with ``overrides``)
-    into ``out`` (default ``runs/<name>-<model>``), as ``dropsph run`` does.  A given Case is
-    validated again as a whole (a section changed on its own is checked alone; the checks across
-    sections run here)."""
+    into ``out`` (default ``runs/<name>-<model>``), as ``dropsph run`` does; ``force`` replaces a
+    finished run or starts a broken one again (see :func:`run_case`).  A given Case is validated
+    again as a whole (a section changed on its own is checked alone; the checks across sections
+    run here)."""
     if isinstance(spec, Case):
         case = with_overrides(case_data(spec), overrides or {})
     else:
         case = load_case(spec, overrides)
     out = Path(out) if out is not None else Path("runs") / f"{case.name}-{case.model}"
-    return run_case(case, out, progress=progress, figures=figures)
+    return run_case(case, out, progress=progress, figures=figures, force=force)
+
+
+def is_run_folder(path: Path) -> bool:
+    """A folder that dropsph wrote (it has a ``config.toml`` or a ``summary.json``)."""
+    return path.is_dir() and ((path / "config.toml").is_file() or (path / "summary.json").is_file())
+
+
+def check_out(out: str | Path, force: bool = False, locked: bool = False) -> Path:
+    """The run folder ``out``, checked before anything is written: a name of its own (not ``.``,
+    ``..`` or ``/``), not a file, not a folder dropsph did not write, a parent that is a folder
+    this process may write in, no other process writing it (unless this one holds its lock,
+    ``locked``), and a finished or broken run there only with ``force``.
+    :class:`~dropsph.config.CaseError` with one line otherwise."""
+    text = str(out)
+    if "\0" in text or not text.strip():
+        raise CaseError(f"--out: not a usable path ({text!r})")
+    out = Path(out)
+    if out.name in ("", ".", "..") or out.resolve() == Path(out.resolve().anchor):
+        raise CaseError(f"--out {text}: name the run folder itself (e.g. runs/my-run), not {text}")
+    work = partial_folder(out)
+    for path in (out, work):
+        if path.exists() and not path.is_dir():
+            raise CaseError(f"--out {text}: {path} is a file; a run writes a folder (nothing was changed)")
+    if out.exists() and not is_run_folder(out) and any(out.iterdir()):
+        raise CaseError(f"--out {text}: exists and is not a dropsph run folder (nothing was changed)")
+    parent = out.resolve().parent
+    while not parent.exists():
+        parent = parent.parent
+    if not parent.is_dir():
+        raise CaseError(f"--out {text}: {parent} is not a folder")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise CaseError(f"--out {text}: cannot write in {parent}")
+    if not locked and FolderLock(out).holder() is not None:
+        raise FolderLock(out).busy()
+    if not force:
+        if is_run_folder(out):
+            raise CaseError(f"--out {text}: is a finished run; give --force to replace it")
+        if work.exists():
+            raise CaseError(f"--out {text}: {work} holds a broken run; continue it with --resume {text}, "
+                            f"or give --force to start again")
+    return out
 
 
 def _folder(case: Case, work: Path, create: bool) -> RunFolder:
@@ -60,18 +104,25 @@ def _folder(case: Case, work: Path, create: bool) -> RunFolder:
     return kind(work, case_toml(case), wall_s=case.run.checkpoint_wall_s, interval_s=case.run.checkpoint_interval_s)
 
 
-def run_case(case: Case, out: str | Path, progress: bool = False, figures: bool = True) -> RunResult:
+def run_case(case: Case, out: str | Path, progress: bool = False, figures: bool = True,
+             force: bool = False) -> RunResult:
     """Run ``case`` and write its run folder ``out``.
 
     The run works in ``OUT.partial`` (checkpoints, history and snapshots as it goes; see
-    :mod:`dropsph.run_folder`) and replaces ``out`` when it has finished, so ``out`` is always a
-    complete result.  A killed run can be continued with :func:`resume_case`; a numerical failure
-    raises :class:`~dropsph.loop.NumericalFailure` and leaves the partial folder with the last
-    good state."""
-    out = Path(out)
+    :mod:`dropsph.run_folder`) and becomes ``out`` when it has finished, so ``out`` is always a
+    complete result.  ``out`` must not exist, or be an empty folder; ``force`` lets the run
+    replace a finished run there (when the new one has finished) or start a broken one again;
+    anything else is refused (:func:`check_out`).  One process at a time writes a folder
+    (:class:`~dropsph.folder_lock.FolderLock`).  A killed run can be continued with
+    :func:`resume_case`; a numerical failure raises :class:`~dropsph.loop.NumericalFailure` and
+    leaves the partial folder with the last good state."""
+    out = check_out(out, force)
     start = time.perf_counter()
-    folder = _folder(case, partial_folder(out), create=True)
-    return _complete(case, scenario_of(case).job(case), folder, out, start, progress, figures)
+    out.resolve().parent.mkdir(parents=True, exist_ok=True)
+    with FolderLock(out):
+        check_out(out, force, locked=True)  # what is there, now that no other run can start on it
+        folder = _folder(case, partial_folder(out), create=True)
+        return _complete(case, scenario_of(case).job(case), folder, out, start, progress, figures)
 
 
 def resume_case(folder: str | Path, progress: bool = False, figures: bool = True) -> RunResult:
@@ -89,7 +140,11 @@ def resume_case(folder: str | Path, progress: bool = False, figures: bool = True
     config = work / "config.toml"
     if not config.exists():
         raise CaseError(f"{work}: not a run folder (no config.toml)")
-    case = read_case_file(config)
+    with FolderLock(out):
+        return _resume(work, out, read_case_file(config), progress, figures)
+
+
+def _resume(work: Path, out: Path, case: Case, progress: bool, figures: bool) -> RunResult:
     if not (work / CHECKPOINT).exists() and (work / "summary.json").exists():
         # killed after every file was written, before the rename: finish that
         shutil.rmtree(work / PARTS, ignore_errors=True)

@@ -134,7 +134,7 @@ def run_one(data: dict, folder: str) -> dict:
             except CheckpointError:
                 res = None
         if res is None:
-            res = run_case(case, out, figures=False)
+            res = run_case(case, out, figures=False, force=True)  # the sweep's own folder
         return {"status": "ok", "summary": res.summary, "error": "", "skipped": False}
     except Exception as err:  # noqa: BLE001 - a failing run is recorded, the sweep goes on
         message = " ".join(str(err).split()) or type(err).__name__

@@ -57,8 +57,8 @@ def validate_fig1(out: str | Path, resolutions: list[float] | None = None, progr
     checks, results, study = [], {}, {}
     for name in FIG1:
         case = builtin_case(name, overrides)
-        ref = run_case(case.model_copy(update={"model": "reference1d"}), out / name / "ref1d")
-        sph = run_case(case, out / name / "sph", progress=progress)
+        ref = run_case(case.model_copy(update={"model": "reference1d"}), out / name / "ref1d", force=True)
+        sph = run_case(case, out / name / "sph", progress=progress, force=True)
         results[name] = (sph.history, ref.history)
         for key, value in deviations(name, sph, ref).items():
             checks.append({"name": f"{name}: {key}", "measured": value, "limit": LIMITS[key], "passed": bool(value <= LIMITS[key])})
@@ -66,7 +66,7 @@ def validate_fig1(out: str | Path, resolutions: list[float] | None = None, progr
             study[name] = []
             for level in resolutions:
                 c = builtin_case(name, [*overrides, _resolution_override(name, level)])
-                run = run_case(c, out / name / f"sph-res{level:g}", figures=False)
+                run = run_case(c, out / name / f"sph-res{level:g}", figures=False, force=True)
                 study[name].append({"resolution": level, "particles": run.summary["particles"],
                                     "wall_s": run.summary["wall_s"], **deviations(name, run, ref)})
     figure1(results, out / "figure1.png")
@@ -135,7 +135,8 @@ def validate_suspension(out: str | Path, progress: bool = False, overrides=()) -
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    results = {name: run_case(builtin_case(name, overrides), out / name, progress=progress) for name in SUSPENSION}
+    results = {name: run_case(builtin_case(name, overrides), out / name, progress=progress, force=True)
+               for name in SUSPENSION}
     suspension_snapshots_figure({n: out / n / "snapshots.h5" for n in SUSPENSION}, out / "suspension.png")
     suspension_history_figure({n: results[n].history for n in SUSPENSION}, out / "suspension-drying.png")
     checks = suspension_checks(results)
