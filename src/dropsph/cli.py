@@ -63,13 +63,16 @@ def _summary(folder: str) -> dict:
 
     path = Path(folder) / "summary.json"
     try:
-        return json.loads(path.read_text())
+        data = json.loads(path.read_text())
     except (FileNotFoundError, NotADirectoryError):
         raise CaseError(f"not a run folder (no summary.json): {folder}") from None
     except OSError as err:
         raise CaseError(f"cannot read {path}: {err.strerror}") from None
-    except json.JSONDecodeError:
+    except (json.JSONDecodeError, UnicodeDecodeError):
         raise CaseError(f"{path}: not valid JSON") from None
+    if not isinstance(data, dict) or not isinstance(data.get("case", ""), str):
+        raise CaseError(f"{path}: not a dropsph summary (a JSON object naming its case)")
+    return data
 
 
 def _cmd_compare(args) -> int:
@@ -105,6 +108,10 @@ def _cmd_figure(args) -> int:
         n = len(h["t_s"])
         hist[label] = [{k: h[k][i] for k in h} for i in range(n)]
     out = Path(args.out)
+    if out.is_dir():
+        raise CaseError(f"--out {out}: is a folder; name the figure file (e.g. {out / 'suspension.png'})")
+    if out.suffix.lower() not in (".png", ".pdf", ".svg", ".jpg", ".jpeg"):
+        raise CaseError(f"--out {out}: a figure file ends in .png, .pdf, .svg or .jpg")
     out.parent.mkdir(parents=True, exist_ok=True)
     try:
         suspension_snapshots_figure(runs, out)
@@ -120,25 +127,25 @@ def _cmd_figure(args) -> int:
 def _cmd_calibrate(args) -> int:
     from .calibrate import contact_angle, flat_surface_tension, laplace_surface_tension, relaxed_surface_tension
 
-    if args.s <= 0:
-        raise CaseError(f"--s: must be > 0 m/s^2, got {args.s}")
+    _within("--s", args.s, 0.0, 1e4, "m/s^2")
+    _within("--spacing", args.spacing, 0.0, 0.01, "m")
+    _within("--average", args.average, 0.0, 10.0, "s")
+    slabs = [_whole("--slab", w, 4, 64) for w in _floats(args.slab, "--slab")]
+    discs = [_within("--laplace", r, 3.0, 64.0, "spacings") for r in _floats(args.laplace, "--laplace")]
+    factors = [_within("--contact-angle", f, 0.0, 10.0, "") for f in _floats(args.contact_angle, "--contact-angle")]
     sigma = flat_surface_tension(args.s, args.spacing)
     print(f"pair strength s = {args.s:g} m/s^2, spacing {args.spacing:g} m, cut-off 3.1 spacings")
     print(f"flat-surface tension (Kirkwood-Buff, lattice)   {sigma:.6g} N/m")
-    for w in _floats(args.slab, "--slab"):
-        if w < 4 or w != int(w):
-            raise CaseError(f"--slab: widths must be whole numbers of spacings >= 4, got {w:g}")
+    for w in slabs:
         res = relaxed_surface_tension(args.s, int(w), int(round(1.5 * w)), args.spacing)
         print(f"relaxed slab {int(w)} x {int(round(1.5 * w))} spacings ({res.particles} particles, steps <= "
               f"{res.dt_s:.3g} s): sigma = {res.sigma_N_m:.5g} ± {res.sigma_error_N_m:.2g} N/m")
-    for r in _floats(args.laplace, "--laplace"):
-        if args.average <= 0:
-            raise CaseError(f"--average: must be > 0 s, got {args.average}")
+    for r in discs:
         res = laplace_surface_tension(args.s, r, args.spacing, average_s=args.average)
         print(f"Laplace disc R = {r:g} spacings ({res.particles} particles): p_in = {res.pressure_Pa:.4g} Pa "
               f"(spread {res.pressure_spread_Pa:.3g} Pa), sigma = p R = {res.sigma_N_m:.4g} "
               f"± {res.sigma_error_N_m:.2g} N/m")
-    for f in _floats(args.contact_angle, "--contact-angle"):
+    for f in factors:
         res = contact_angle(f, args.s, spacing=args.spacing)
         print(f"contact angle, liquid-solid factor {f:g}: {res.angle_deg:.1f} deg (spread {res.angle_spread_deg:.1f} deg "
               f"over {res.samples} samples; Young estimate 2f-1: {res.young_deg:.1f} deg)")
@@ -156,13 +163,22 @@ def _cmd_rve(args) -> int:
         raise CaseError("give exactly one of --array PHI, --random PHI, --structure FILE.csv, --run DIR")
     if args.dim not in (2, 3):
         raise CaseError(f"--dim: must be 2 or 3, got {args.dim}")
-    if not 0 < args.spacing < 0.01:
-        raise CaseError(f"--spacing: must be in (0, 0.01) m, got {args.spacing}")
-    if args.samples < 1:
-        raise CaseError(f"--samples: must be >= 1, got {args.samples}")
+    _within("--spacing", args.spacing, 0.0, 0.01, "m")
+    if not 1 <= args.samples <= 1000:
+        raise CaseError(f"--samples: must be 1-1000, got {args.samples}")
+    _within("--cell", args.cell, 0.0, 1.0, "m")
+    _within("--radius", args.radius, 0.0, 1.0, "m")
+    _within("--window", args.window, 0.0, 1.0, "")
     box = _floats(args.box, "--box")
-    if box and (len(box) != args.dim or min(box) <= 0):
-        raise CaseError(f"--box: needs {args.dim} sizes > 0 m, got '{args.box}'")
+    if box and (len(box) != args.dim or not all(0 < b < 1.0 for b in box)):
+        raise CaseError(f"--box: needs {args.dim} sizes in (0, 1) m, got '{args.box}'")
+    sizes = box or [args.cell] * args.dim
+    cells = 1.0
+    for size in sizes:
+        cells *= size / args.spacing
+    if cells > RVE_MAX_PARTICLES:
+        raise CaseError(f"--spacing: the box holds about {cells:.3g} particles; at most {RVE_MAX_PARTICLES:g} "
+                        f"(a coarser spacing or a smaller --cell/--box)")
     samples = args.samples if args.random is not None else 1
     rng = np.random.default_rng(args.seed)
     results = []
@@ -231,6 +247,22 @@ def _cmd_sweep(args) -> int:
     return 1 if failed else 0
 
 
+RVE_MAX_PARTICLES = 2e6
+
+
+def _within(name: str, value: float, lo: float, hi: float, unit: str) -> float:
+    """``value`` if it is a number with ``lo < value <= hi``; else a one-line CaseError."""
+    if not (isinstance(value, (int, float)) and lo < value <= hi):
+        raise CaseError(f"{name}: must be a number in ({lo:g}, {hi:g}]{' ' + unit if unit else ''}, got {value}")
+    return value
+
+
+def _whole(name: str, value: float, lo: int, hi: int) -> int:
+    if not (lo <= value <= hi and value == int(value)):
+        raise CaseError(f"{name}: must be whole numbers {lo}-{hi}, got {value:g}")
+    return int(value)
+
+
 def _floats(text, name):
     if not text:
         return []
@@ -253,7 +285,8 @@ def _cmd_validate(args) -> int:
         return 0 if record["passed"] else 1
     if args.which != "fig1":
         raise CaseError(f"unknown validation '{args.which}' (available: fig1, suspension)")
-    res = [float(r) for r in args.resolutions.split(",")] if args.resolutions else None
+    res = [_within("--resolutions", r, 3.0 - 1e-12, 80.0, "particles per radius")
+           for r in _floats(args.resolutions, "--resolutions")] or None
     args.out = args.out or "results/validate-fig1"
     record = validate_fig1(args.out, resolutions=res, progress=not args.quiet and sys.stderr.isatty(), overrides=args.set or [])
     for c in record["checks"]:

@@ -17,8 +17,12 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 from . import cases
 
 
+MAX_ROWS = 100_000  # history rows of one run
+MAX_SNAPSHOTS = 10_000  # snapshots of one run
+
+
 class _Section(BaseModel):
-    model_config = ConfigDict(extra="forbid", validate_assignment=True)
+    model_config = ConfigDict(extra="forbid", validate_assignment=True, allow_inf_nan=False)
 
 
 class Geometry(_Section):
@@ -40,7 +44,7 @@ class Flow(_Section):
 
     density_kg_m3: float = Field(998.0, gt=0, description="liquid (and solid) density, kg/m^3")
     viscosity_Pa_s: float = Field(1e-3, gt=0, le=10, description="liquid dynamic viscosity, Pa s")
-    cohesion_m_s2: float = Field(1.0, ge=0, description="strength s of the pair force (eq 22) as an acceleration, m/s^2; `dropsph calibrate` gives its surface tension")
+    cohesion_m_s2: float = Field(1.0, ge=0, le=1e4, description="strength s of the pair force (eq 22) as an acceleration, m/s^2; `dropsph calibrate` gives its surface tension")
     liquid_solid: float = Field(1.2, ge=0, le=10, description="liquid-solid factor of s (wetting)")
     solid_solid: float = Field(1.0, ge=0, le=10, description="solid-solid factor of s")
     liquid_liquid: float = Field(1.0, ge=0, le=10, description="liquid-liquid factor of s")
@@ -95,15 +99,15 @@ class Gas(_Section):
     temperature_K: float = Field(373.15, gt=0, le=2000, description="gas temperature far from the surface, K (200-600 K with transfer.mode = correlation: the air property tables)")
     relative_humidity: float = Field(0.5, ge=0, le=1, description="relative humidity of the gas, 0-1")
     pressure_Pa: float = Field(101325.0, ge=1e4, le=1e7, description="gas pressure, Pa")
-    velocity_m_s: float = Field(0.0, ge=0, description="gas speed relative to the droplet, m/s")
+    velocity_m_s: float = Field(0.0, ge=0, le=1000.0, description="gas speed relative to the droplet, m/s")
 
 
 class Transfer(_Section):
     """Heat and mass transfer to the gas (eq 14, 15)."""
 
     mode: Literal["correlation", "given"] = Field("correlation", description="Ranz-Marshall, or alpha/beta given")
-    alpha_W_m2K: float = Field(0.0, ge=0, description="heat transfer coefficient when mode = given, W/(m^2 K)")
-    beta_m_s: float = Field(0.0, ge=0, description="mass transfer coefficient when mode = given, m/s")
+    alpha_W_m2K: float = Field(0.0, ge=0, le=1e6, description="heat transfer coefficient when mode = given, W/(m^2 K)")
+    beta_m_s: float = Field(0.0, ge=0, le=100.0, description="mass transfer coefficient when mode = given, m/s")
     heat: bool = Field(True, description="heat transfer to the gas on/off")
     mass: bool = Field(True, description="evaporation on/off")
     latent_heat: bool = Field(True, description="latent heat of evaporation on/off")
@@ -112,9 +116,9 @@ class Transfer(_Section):
 
 class VapourPressure(_Section):
     model: Literal["antoine", "iapws"] = Field("antoine", description="pure-liquid vapour pressure model")
-    antoine_A: float = Field(4.6543, description="Antoine A, log10(p/bar) = A - B/(T + C)")
-    antoine_B: float = Field(1435.264, description="Antoine B, K")
-    antoine_C: float = Field(-64.848, description="Antoine C, K")
+    antoine_A: float = Field(4.6543, ge=-20, le=20, description="Antoine A, log10(p/bar) = A - B/(T + C)")
+    antoine_B: float = Field(1435.264, gt=0, le=1e5, description="Antoine B, K")
+    antoine_C: float = Field(-64.848, ge=-273.15, le=1000, description="Antoine C, K")
     mole_fraction: float = Field(1.0, gt=0, le=1, description="solvent mole fraction (Raoult's law), 1 = pure")
 
 
@@ -130,7 +134,7 @@ class Conduction(_Section):
 
 class Numerics(_Section):
     cutoff_spacings: float = Field(3.1, ge=2.0, le=5.0, description="kernel cut-off radius in particle spacings")
-    dt_max_s: float = Field(0.05, gt=0, description="largest time step, s")
+    dt_max_s: float = Field(0.05, gt=0, le=1e6, description="largest time step, s")
     explicit_safety: float = Field(0.1, gt=0, le=0.5, description="safety factor of the explicit conduction limit")
     max_mass_change: float = Field(0.05, gt=0, le=0.5, description="largest mass fraction a particle loses per step")
     dt_fixed_s: float = Field(0.0, ge=0, description="fixed time step in place of the solver's stability limits, s (0: adaptive); above those limits a run is unstable and stops with a numerical failure")
@@ -143,11 +147,11 @@ class Reference(_Section):
 
 
 class Run(_Section):
-    t_end_s: float = Field(10.0, gt=0, description="simulated time, s")
+    t_end_s: float = Field(10.0, gt=0, le=1e7, description="simulated time, s")
     output_interval_s: float = Field(0.1, gt=0, description="time between history rows and snapshots, s")
     snapshot_every: int = Field(10, ge=1, description="write a snapshot every this many history rows")
     stop_radius_fraction: float = Field(0.2, ge=0, lt=1, description="stop a droplet run when R/R0 falls below this")
-    checkpoint_wall_s: float = Field(300.0, gt=0, description="write a checkpoint after this much wall-clock time, s")
+    checkpoint_wall_s: float = Field(300.0, gt=0, le=1e12, description="write a checkpoint after this much wall-clock time, s")
     checkpoint_interval_s: float = Field(0.0, ge=0, description="also write a checkpoint after this much simulated time, s (0: by wall time only)")
 
 
@@ -178,8 +182,16 @@ class Case(_Section):
 
     @model_validator(mode="after")
     def _times(self):
-        if self.run.output_interval_s > self.run.t_end_s:
+        r = self.run
+        if r.output_interval_s > r.t_end_s:
             raise ValueError("run.output_interval_s: must not exceed run.t_end_s")
+        rows = r.t_end_s / r.output_interval_s
+        if rows > MAX_ROWS:
+            raise ValueError(f"run.output_interval_s: run.t_end_s / run.output_interval_s = {rows:.3g} history rows; "
+                             f"at most {MAX_ROWS}")
+        if rows / r.snapshot_every > MAX_SNAPSHOTS:
+            raise ValueError(f"run.snapshot_every: {rows / r.snapshot_every:.3g} snapshots; at most {MAX_SNAPSHOTS} "
+                             f"(write one every {int(rows // MAX_SNAPSHOTS) + 1} rows or more)")
         return self
 
 
@@ -211,13 +223,30 @@ def parse(data: dict) -> Case:
         raise CaseError(_format(err)) from None
 
 
+MAX_CASE_BYTES = 1 << 20  # a case file is a few hundred bytes; refuse anything over 1 MiB
+
+
 def load(path: str | Path) -> dict:
-    """Read a TOML case file into a dict (not yet validated)."""
+    """Read a TOML case file into a dict (not yet validated): a regular file of at most 1 MiB of UTF-8."""
+    text = str(path)
+    if "\0" in text:
+        raise CaseError(f"case file: a NUL byte in the path {text!r}")
+    p = Path(path)
+    if not p.exists():
+        raise CaseError(f"case file not found: {path}")
+    if not p.is_file():
+        raise CaseError(f"{path}: not a case file (a {'folder' if p.is_dir() else 'device or special file'})")
     try:
-        with open(path, "rb") as f:
-            return tomllib.load(f)
-    except FileNotFoundError:
-        raise CaseError(f"case file not found: {path}") from None
+        with open(p, "rb") as f:
+            raw = f.read(MAX_CASE_BYTES + 1)
+    except OSError as err:
+        raise CaseError(f"{path}: cannot read ({err.strerror})") from None
+    if len(raw) > MAX_CASE_BYTES:
+        raise CaseError(f"{path}: larger than {MAX_CASE_BYTES} bytes; not a case file")
+    try:
+        return tomllib.loads(raw.decode("utf-8"))
+    except UnicodeDecodeError as err:
+        raise CaseError(f"{path}: not UTF-8 text (byte {err.start})") from None
     except tomllib.TOMLDecodeError as err:
         raise CaseError(f"{path}: not valid TOML ({err})") from None
 
@@ -251,6 +280,8 @@ def set_key(data: dict, key: str, value) -> dict:
 
 def resolve(spec: str) -> dict:
     """A case file path or a built-in case name, as a dict (not yet validated)."""
+    if "\0" in spec:
+        raise CaseError(f"case: a NUL byte in {spec!r}")
     if spec.endswith(".toml") or Path(spec).exists():
         return load(spec)
     if spec in cases.names():

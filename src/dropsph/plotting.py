@@ -71,19 +71,29 @@ def figure1(results: dict, path: Path) -> None:
 PAPER_TIMES_S = (0.0, 0.075, 0.5, 1.0, 2.0)
 
 
-def read_snapshots(path: Path) -> list[tuple[float, dict]]:
+def read_snapshots(path: Path, needs=()) -> list[tuple[float, dict]]:
     """All snapshots of ``snapshots.h5`` as ``(t_s, {field: array})``, in time order; a truncated
-    or foreign file raises ValueError naming it."""
+    or foreign file, or one without the fields ``needs`` (named, with the version that wrote the
+    file where it is another), raises ValueError naming it."""
     import h5py
+
+    from .version import __version__
 
     out = []
     try:
         with h5py.File(path, "r") as f:
+            version = f.attrs.get("dropsph_version", "unknown")
             for key in sorted(f["snapshots"]):
                 g = f["snapshots"][key]
                 out.append((float(g.attrs["t_s"]), {k: g[k][()] for k in g}))
     except (OSError, KeyError) as err:
         raise ValueError(f"{path}: not a readable dropsph snapshot file ({err})") from None
+    if not out:
+        raise ValueError(f"{path}: holds no snapshots")
+    missing = [k for k in needs if any(k not in fields for _, fields in out)]
+    if missing:
+        by = f" (written by dropsph {version}, this is {__version__})" if version != __version__ else ""
+        raise ValueError(f"{path}: its snapshots have no field {', '.join(repr(k) for k in missing)}{by}")
     return out
 
 
@@ -94,7 +104,7 @@ def suspension_snapshots_figure(runs: dict, path: Path, times=PAPER_TIMES_S) -> 
     ``runs[label] = path of snapshots.h5``."""
     fig, axes = plt.subplots(len(runs), len(times), figsize=(2.6 * len(times), 2.7 * len(runs)), squeeze=False)
     for row, (label, snap_path) in enumerate(runs.items()):
-        snaps = read_snapshots(Path(snap_path))
+        snaps = read_snapshots(Path(snap_path), needs=("x", "phase"))
         ts = np.array([t for t, _ in snaps])
         x0 = snaps[0][1]["x"]
         lim = 1.1 * np.max(np.abs(x0)) * 1e3
@@ -187,7 +197,7 @@ def porous_history_figure(rows: list[dict], path: Path) -> None:
 def porous_snapshots_figure(snapshots: Path, path: Path, columns: int = 5) -> None:
     """Snapshots of a porous-layer run like the paper's Figure 4: solids red, liquid blue, gas
     small and coloured by its vapour pressure."""
-    snaps = read_snapshots(Path(snapshots))
+    snaps = read_snapshots(Path(snapshots), needs=("x", "phase", "vapour_pressure"))
     pick = np.unique(np.linspace(0, len(snaps) - 1, min(columns, len(snaps))).round().astype(int))
     vmax = max(float(np.max(s["vapour_pressure"])) for _, s in snaps)
     fig, ax = plt.subplots(1, len(pick), figsize=(3.2 * len(pick), 3.4), squeeze=False)
@@ -227,8 +237,11 @@ def snapshot_movie(snapshots: Path, path: Path, field: str = "phase", fps: int =
     path = Path(path)
     if path.suffix == ".mp4" and not animation.writers.is_available("ffmpeg"):
         path = path.with_suffix(".gif")
-    x_all = np.concatenate([s["x"][:, :2] for _, s in snaps])
+    # the frame holds the particles still in the model (evaporated ones may have been flung far)
+    x_all = np.concatenate([s["x"][s["phase"] != 9, :2] if "phase" in s else s["x"][:, :2] for _, s in snaps])
     lo, hi = x_all.min(axis=0), x_all.max(axis=0)
+    pad = 0.05 * float(np.max(hi - lo))
+    lo, hi = lo - pad, hi + pad
     values = np.concatenate([s[field] for _, s in snaps]) if field != "phase" else None
     fig, ax = plt.subplots(figsize=(5, 5))
     ax.set_xlim(lo[0], hi[0])

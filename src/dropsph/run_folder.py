@@ -38,6 +38,7 @@ import h5py
 import numpy as np
 
 from .checkpoint import CHECKPOINT, fill_checkpoint, load_checkpoint
+from .config import CaseError
 from .scenarios import case_toml, validate
 from .version import __version__
 
@@ -109,11 +110,19 @@ def write_history(path: Path, rows: list[dict]) -> None:
 
 
 def read_history(path: Path) -> dict[str, np.ndarray]:
-    """``history.csv`` as a dict of float arrays, one per column."""
-    with open(path, newline="") as f:
-        rows = list(csv.reader(f))
-    head, body = rows[0], rows[1:]
-    return {c: np.array([float(r[k]) for r in body]) for k, c in enumerate(head)}
+    """``history.csv`` as a dict of float arrays, one per column; :class:`~dropsph.config.CaseError`
+    naming the file when it is missing or damaged."""
+    try:
+        with open(path, newline="") as f:
+            rows = list(csv.reader(f))
+        head, body = rows[0], rows[1:]
+        if not head or any(len(r) != len(head) for r in body):
+            raise ValueError("rows of another length than the header")
+        return {c: np.array([float(r[k]) for r in body]) for k, c in enumerate(head)}
+    except FileNotFoundError:
+        raise CaseError(f"not a run folder (no history.csv): {Path(path).parent}") from None
+    except (OSError, IndexError, ValueError, UnicodeDecodeError, csv.Error) as err:
+        raise CaseError(f"{path}: damaged history ({err})") from None
 
 
 def write_table(path: Path, rows: list[dict]) -> None:

@@ -30,14 +30,13 @@ import itertools
 import json
 import math
 import os
-import tomllib
 from pathlib import Path
 from typing import Any
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
-from .config import CaseError, resolve
 from .checkpoint import CheckpointError
+from .config import CaseError, load, resolve
 from .run_folder import partial_folder, write_table
 from .runner import resume_case, run_case
 from .scenarios import case_data, case_toml, validate, with_overrides
@@ -69,12 +68,11 @@ class SweepSpec(_Strict):
 def load_sweep(path: str | Path) -> tuple[SweepSpec, Path]:
     """The validated sweep file and its folder; :class:`CaseError` with a one-line message."""
     path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise CaseError(f"sweep file not found: {path}") from None
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as err:
-        raise CaseError(f"{path}: not valid TOML ({err})") from None
+    if path.exists() and not path.is_file():
+        raise CaseError(f"{path}: not a sweep file (a folder or special file)")
+    if not path.exists():
+        raise CaseError(f"sweep file not found: {path}")
+    data = load(path)
     try:
         spec = SweepSpec.model_validate(data)
     except ValidationError as err:

@@ -115,7 +115,10 @@ class TransferLaw:
             mdot = beta * self.molar_mass * (p_s - p_inf) / (R_GAS * T_f)
             if self.stefan:
                 P = self.gas.pressure
-                y_s = _mass_fraction(p_s, P, self.molar_mass)
+                # at and above the boiling point the surface holds vapour only: the vapour mass
+                # fraction tends to 1 and B_M to infinity; trial states of a solver get the limit
+                # of a surface just below boiling instead of a vapour pressure above the total one
+                y_s = _mass_fraction(np.minimum(p_s, (1.0 - 1e-9) * P), P, self.molar_mass)
                 y_inf = _mass_fraction(p_inf, P, self.molar_mass)
                 b = (y_s - y_inf) / (1.0 - y_s)
                 mdot = mdot * _log1p_over(b) / (1.0 - y_s)

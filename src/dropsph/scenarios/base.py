@@ -10,16 +10,34 @@ and draws the run's figures.
 
 from __future__ import annotations
 
+import math
+import os
 from dataclasses import dataclass, field
 
 from ..config import Case
 from ..loop import Job, StepPolicy, output_times
 from ..properties import T_TABLE_MAX, T_TABLE_MIN, boiling_point
+from .common import far_field_vapour_pressure
 
 ALL = None  # a section whose every key is read
 
 #: sections and keys that every case may carry
 COMMON = {"initial": ALL, "run": ALL}
+#: bytes per neighbour pair of a particle run: the pair list (indices, distances, kernel
+#: values, separation vectors, mirror signs), the sparse operators built on it and temporaries
+BYTES_PER_PAIR = 200
+
+
+def available_memory() -> int:
+    """Memory this machine has free for a run [bytes] (``MemAvailable``; free pages elsewhere)."""
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
 
 
 @dataclass
@@ -56,6 +74,24 @@ class Scenario:
     summary_keys: tuple[str, ...] = ()
     #: figure files beside history.png that ``dropsph run`` names
     products: tuple[str, ...] = ()
+    #: the key that sets the particle count (named when a case is too large for the memory)
+    resolution_key: str = ""
+
+    def particles(self, case: Case) -> tuple[float, int]:
+        """Estimated particle count and dimension of the case (0 for the 1-D models)."""
+        return 0.0, 1
+
+    def check_size(self, case: Case) -> None:
+        """Refuse, before anything is built, a case whose particles would not fit in the free memory."""
+        n, dim = self.particles(case)
+        if n <= 0:
+            return
+        c = case.numerics.cutoff_spacings if "numerics" in self.sections() else 3.1
+        pairs = math.pi * c * c if dim == 2 else 4.0 / 3.0 * math.pi * c**3
+        need, free = n * pairs * BYTES_PER_PAIR, available_memory()
+        if need > 0.8 * free:
+            raise ValueError(f"{self.resolution_key}: about {n:.3g} particles need about {need / 2**30:.3g} GiB, "
+                             f"more than this machine has free ({free / 2**30:.3g} GiB)")
 
     def sections(self) -> dict:
         """Every section this kind reads, with its keys (``ALL``: all)."""
@@ -89,8 +125,15 @@ class Scenario:
                 raise ValueError("transfer.alpha_W_m2K: must be > 0 when transfer.mode = 'given' and heat is on")
             if tr.mode == "given" and tr.mass and tr.beta_m_s <= 0:
                 raise ValueError("transfer.beta_m_s: must be > 0 when transfer.mode = 'given' and mass is on")
+            g = case.gas
+            p_inf = far_field_vapour_pressure(case, g.temperature_K)
+            if p_inf >= g.pressure_Pa:
+                raise ValueError(f"gas.relative_humidity: {g.relative_humidity:g} of the saturation pressure at "
+                                 f"{g.temperature_K:g} K is {p_inf:.4g} Pa, not below gas.pressure_Pa = {p:g} Pa "
+                                 f"(no such gas)")
         if "numerics" in reads and case.numerics.dt_fixed_s > case.run.t_end_s:
             raise ValueError("numerics.dt_fixed_s: must not exceed run.t_end_s")
+        self.check_size(case)
 
     def job(self, case: Case) -> CaseJob | None:
         """The time-stepped job of ``case``, or None where :meth:`solve` solves it at once."""

@@ -22,11 +22,19 @@ def crust_ratio(case: Case) -> float:
     if not case.crust.rve:
         return case.crust.D_eff_over_D
     path = Path(case.crust.rve)
+    if "\0" in case.crust.rve:
+        raise CaseError("crust.rve: a NUL byte in the path")
+    if path.exists() and not path.is_file():
+        raise CaseError(f"crust.rve: '{path}' is not a file")
+    if path.is_file() and path.stat().st_size > 1 << 24:
+        raise CaseError(f"crust.rve: '{path}' is larger than 16 MiB; not a dropsph rve record")
     try:
         ratio = float(json.loads(path.read_text())["D_eff_over_D"])
     except FileNotFoundError:
         raise CaseError(f"crust.rve: no such file '{path}'") from None
-    except (json.JSONDecodeError, KeyError, TypeError, ValueError):
+    except OSError as err:
+        raise CaseError(f"crust.rve: cannot read '{path}' ({err.strerror})") from None
+    except (json.JSONDecodeError, UnicodeDecodeError, KeyError, TypeError, ValueError):
         raise CaseError(f"crust.rve: '{path}' is not a dropsph rve record (needs a number D_eff_over_D)") from None
     if not ratio > 0:
         raise CaseError(f"crust.rve: D_eff_over_D in '{path}' must be > 0 (no path through the crust), got {ratio}")

@@ -138,6 +138,13 @@ class Droplet(FixedParticles):
     kind = "droplet"
     description = "droplet (sphere): fixed-particle SPH or the 1-D model"
     reads = {"geometry": {"kind", "radius_m", "particles_per_radius", "symmetry"}, **_SHARED}
+    resolution_key = "geometry.particles_per_radius"
+
+    def particles(self, case):
+        if case.model != "sph":
+            return 0.0, 3
+        g = case.geometry
+        return 4.0 / 3.0 * np.pi * g.particles_per_radius**3 / (8 if g.symmetry == "octant" else 1), 3
 
     def simulation(self, case):
         liq = liquid_properties(case)
@@ -188,6 +195,11 @@ class Basin(FixedParticles):
     description = "flat semi-infinite basin: fixed-particle SPH or the 1-D model"
     reads = {"geometry": {"kind", "depth_m", "spacing_m", "width_spacings"}, **_SHARED}
     shape = "slab"
+    resolution_key = "geometry.spacing_m"
+
+    def particles(self, case):
+        g = case.geometry
+        return (0.0, 3) if case.model != "sph" else (g.width_spacings**2 * g.depth_m / g.spacing_m, 3)
 
     def check(self, case):
         super().check(case)

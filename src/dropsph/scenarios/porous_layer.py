@@ -117,6 +117,11 @@ class PorousLayerScenario(Scenario):
     summary_keys = ("drying_rate_early_kg_s", "drying_rate_late_kg_s", "front_depth_large_pores_m",
                     "front_depth_small_pores_m", "water_balance_error", "steps", "wall_s")
     products = ("snapshots.png",)
+    resolution_key = "porous.width_spacings"
+
+    def particles(self, case):
+        po = case.porous
+        return (po.width_spacings + 6) * (po.depth_spacings + po.gas_spacings + 6), 2
 
     def check(self, case):
         super().check(case)

@@ -200,6 +200,10 @@ class Suspension(Scenario):
              "flow": ALL, "drying": ALL, "morphology": ALL, "numerics": ALL}
     summary_keys = MORPHOLOGY_KEYS + ("wall_s",)
     products = ("snapshots.png",)
+    resolution_key = "geometry.spacing_m"
+
+    def particles(self, case):
+        return np.pi * (case.geometry.radius_m / case.geometry.spacing_m) ** 2, 2
 
     def check(self, case):
         super().check(case)
