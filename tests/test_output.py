@@ -74,3 +74,24 @@ def test_damaged_snapshot_files_give_one_line(short_run, tmp_path, run_cli, dama
     assert r.returncode == 2
     assert "snapshots.h5" in r.stderr and len(r.stderr.strip().splitlines()) == 1
     assert not out.exists() and not (tmp_path / "out.json").exists()
+
+
+def test_a_failing_figure_never_costs_the_results_and_figure_draws_them_again(tmp_path, run_cli, monkeypatch):
+    import dropsph.plotting as plotting
+
+    def broken(*args, **kwargs):
+        raise RuntimeError("no fonts today")
+
+    monkeypatch.setattr(plotting, "history_figure", broken)
+    out = tmp_path / "run"
+    r = run_cli("run", "fig1-d2law", "--quiet", "--set", "model='reference1d'", "--set", "run.t_end_s=10",
+                "--out", out)
+    assert r.returncode == 0, r.stderr
+    assert "the figures failed" in r.stderr and f"dropsph figure {out}" in r.stderr
+    for name in ("config.toml", "history.csv", "summary.json", "snapshots.h5"):
+        assert (out / name).exists()
+    assert not (out / "history.png").exists() and not (tmp_path / "run.partial").exists()
+    monkeypatch.undo()
+    r = run_cli("figure", out)
+    assert r.returncode == 0, r.stderr
+    assert (out / "history.png").exists()

@@ -55,10 +55,13 @@ def _final_fields(folder: Path) -> dict:
 
 
 @pytest.mark.parametrize("args", [SUSPENSION, POROUS], ids=["suspension", "porous-layer"])
-def test_killed_runs_resume_to_the_same_result_bit_for_bit(tmp_path, run_cli, args):
-    ref = tmp_path / "uninterrupted"
-    r = run_cli("run", *args, "--out", ref)
-    assert r.returncode == 0, r.stderr
+def test_killed_runs_resume_to_the_same_result_bit_for_bit(tmp_path, run_cli, args, request):
+    if args is SUSPENSION:
+        ref = request.getfixturevalue("suspension_reference")
+    else:
+        ref = tmp_path / "uninterrupted"
+        r = run_cli("run", *args, "--out", ref)
+        assert r.returncode == 0, r.stderr
     history = (ref / "history.csv").read_text()
     total = len(history.splitlines()) - 1
     final = _final_fields(ref)
@@ -276,3 +279,37 @@ def test_results_do_not_depend_on_the_thread_count(tmp_path):
     (h1, f1), (h2, f2) = histories
     assert h1 == h2
     assert all(np.array_equal(f1[k], f2[k]) for k in f1)
+
+
+@pytest.fixture(scope="module")
+def suspension_reference(tmp_path_factory, run_cli):
+    """The uninterrupted run of SUSPENSION."""
+    ref = tmp_path_factory.mktemp("reference") / "uninterrupted"
+    r = run_cli("run", *SUSPENSION, "--out", ref)
+    assert r.returncode == 0, r.stderr
+    return ref
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT], ids=["SIGTERM", "SIGINT"])
+def test_a_signal_checkpoints_the_last_step_and_resume_continues_bit_for_bit(tmp_path, run_cli, sig,
+                                                                              suspension_reference):
+    ref = suspension_reference
+    out = tmp_path / "stopped"
+    history = Path(str(out) + ".partial") / "history.csv"
+    proc = subprocess.Popen([sys.executable, "-m", "dropsph.cli", "run", *SUSPENSION, "--out", str(out)],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while _rows(history) < 10 and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.01)
+    assert proc.poll() is None
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 4, err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and f"stopped by {sig.name}" in lines[0] and f"dropsph run --resume {out}" in lines[0]
+    assert read_checkpoint(Path(str(out) + ".partial")).steps > 0
+    r = run_cli("run", "--resume", out)
+    assert r.returncode == 0, r.stderr
+    assert (out / "history.csv").read_text() == (ref / "history.csv").read_text()
+    a, b = _final_fields(out), _final_fields(ref)
+    assert a.keys() == b.keys() and all(np.array_equal(a[k], b[k]) for k in a)

@@ -11,10 +11,13 @@ from pathlib import Path
 from . import cases
 from .version import __version__
 from .config import CaseError, apply_override, resolve
-from .loop import NumericalFailure
+from .loop import Interrupted, NumericalFailure
 from .run_folder import read_history
 from .scenarios import read_case_file, scenario_of, validate
 from .scenarios.suspension import MORPHOLOGY_KEYS
+
+
+EXIT_INTERRUPTED = 4  # stopped by SIGTERM or SIGINT with a checkpoint: --resume continues
 
 
 def _cmd_cases(args) -> int:
@@ -94,6 +97,8 @@ def _cmd_compare(args) -> int:
 def _cmd_figure(args) -> int:
     from .plotting import suspension_history_figure, suspension_snapshots_figure
 
+    if args.out is None:
+        return _redraw(args.runs)
     runs, hist = {}, {}
     for folder in args.runs:
         s = _summary(folder)
@@ -121,6 +126,24 @@ def _cmd_figure(args) -> int:
     suspension_history_figure(hist, rates)
     print(f"snapshots: {out}")
     print(f"drying:    {rates}")
+    return 0
+
+
+def _redraw(folders) -> int:
+    """Draw the figures of finished run folders again, as their runs drew them."""
+    for folder in folders:
+        folder = Path(folder)
+        _summary(folder)
+        case = read_case_file(folder / "config.toml") if (folder / "config.toml").is_file() else None
+        if case is None:
+            raise CaseError(f"not a run folder (no config.toml): {folder}")
+        h = read_history(folder / "history.csv")
+        rows = [{k: float(v[i]) for k, v in h.items()} for i in range(len(h["t_s"]))]
+        try:
+            scenario_of(case).figures(case, rows, folder)
+        except (ValueError, KeyError) as err:
+            raise CaseError(f"{folder}: {err}") from None
+        print(f"figures: {folder}")
     return 0
 
 
@@ -326,12 +349,14 @@ def main(argv=None) -> int:
     p.add_argument("which", help="fig1 or suspension")
     p.add_argument("--out", help="output folder (default results/validate-<which>)")
     p.add_argument("--resolutions", help="comma-separated extra SPH resolutions in particles per radius, e.g. 8,10,14")
-    p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a key in all three cases")
+    p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a key in every case of the validation")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_validate)
-    p = sub.add_parser("figure", help="snapshot rows (0, 75, 500, 1000, 2000 ms) and drying curves of suspension runs")
-    p.add_argument("runs", nargs="+", help="run folders, one row each")
-    p.add_argument("--out", default="results/suspension.png", help="figure file (the drying curves go beside it)")
+    p = sub.add_parser("figure", help="a run's own figures again, or snapshot rows (0, 75, 500, 1000, 2000 ms) and "
+                                      "drying curves of suspension runs side by side (--out)")
+    p.add_argument("runs", nargs="+", help="run folders (with --out: suspension runs, one row each)")
+    p.add_argument("--out", help="figure file of the side-by-side rows (the drying curves go beside it); "
+                                 "without it each run's own figures are drawn again in its folder")
     p.set_defaults(func=_cmd_figure)
     p = sub.add_parser("compare", help="morphology numbers of runs side by side")
     p.add_argument("runs", nargs="+", help="run folders")
@@ -375,6 +400,11 @@ def main(argv=None) -> int:
         where = getattr(err, "folder", None)
         print(f"dropsph: {err}; last good state: {where / 'checkpoint.h5' if where else 'not written'}", file=sys.stderr)
         return 3
+    except Interrupted as err:
+        folder = getattr(err, "folder", None)
+        how = f"; continue with: dropsph run --resume {folder}" if folder else ""
+        print(f"dropsph: {err}{how}", file=sys.stderr)
+        return EXIT_INTERRUPTED
 
 
 if __name__ == "__main__":

@@ -28,6 +28,8 @@ failure replay rebuilds the last good state without a copy per step.
 from __future__ import annotations
 
 import pickle
+import signal
+import threading
 from dataclasses import dataclass
 
 import numpy as np
@@ -36,6 +38,33 @@ from numba import njit
 
 class NumericalFailure(RuntimeError):
     """A run stopped by a numerical failure; the message names the step, the time and the particles."""
+
+
+class Interrupted(RuntimeError):
+    """A run stopped by SIGTERM or SIGINT after a completed step, with a checkpoint of that step."""
+
+
+class _Signals:
+    """While a run that keeps checkpoints is driven in the main thread, SIGTERM and SIGINT only
+    set ``caught``; the loop then checkpoints the last completed step and stops."""
+
+    def __init__(self, active: bool):
+        self.active = active and threading.current_thread() is threading.main_thread()
+        self.caught = None
+        self.old = {}
+
+    def __enter__(self):
+        if self.active:
+            for sig in (signal.SIGTERM, signal.SIGINT):
+                self.old[sig] = signal.signal(sig, self._catch)
+        return self
+
+    def _catch(self, signum, frame):
+        self.caught = signal.Signals(signum).name
+
+    def __exit__(self, *exc):
+        for sig, handler in self.old.items():
+            signal.signal(sig, handler)
 
 
 def output_times(t_end: float, interval: float) -> np.ndarray:
@@ -227,8 +256,16 @@ def _fail(job: Job, recorder, anchor: bytes | None, t_out: float, message: str):
 def drive(job: Job, recorder=None, progress=None) -> Job:
     """Step ``job`` to its end (see the module docstring), reporting to ``recorder`` (default: a
     :class:`MemoryRecorder`); ``progress.update(dt)`` after each step.  A fresh job (no rows)
-    records the start first; a loaded one continues where its checkpoint was."""
+    records the start first; a loaded one continues where its checkpoint was.  With a recorder
+    that keeps checkpoints, SIGTERM and SIGINT stop the run after the step under way: its state
+    is checkpointed and :class:`Interrupted` raised (``--resume`` continues bit for bit)."""
     recorder = MemoryRecorder() if recorder is None else recorder
+    with _Signals(recorder.keeps_checkpoints) as signals:
+        _drive(job, recorder, progress, signals)
+    return job
+
+
+def _drive(job: Job, recorder, progress, signals: _Signals) -> None:
     recorder.start(job)
     if not job.rows:
         _record(job, recorder)
@@ -254,12 +291,14 @@ def drive(job: Job, recorder=None, progress=None) -> Job:
             job.after_step()
             if progress is not None:
                 progress.update(model.t - t0)
+            if signals.caught is not None:
+                recorder.checkpoint(job)
+                raise Interrupted(f"stopped by {signals.caught} after step {model.steps} (t = {model.t:.6g} s)")
             if recorder.checkpoint_due(model.t):
                 recorder.checkpoint(job)
         _record(job, recorder)
         job.k += 1
     job.done = True
-    return job
 
 
 class ObservedJob(Job):

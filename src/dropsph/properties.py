@@ -13,7 +13,6 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
-from CoolProp.CoolProp import PropsSI
 from scipy.interpolate import CubicSpline
 
 R_GAS = 8.314462618  # J mol^-1 K^-1
@@ -21,6 +20,13 @@ MW_WATER = 0.018015268  # kg mol^-1
 MW_AIR = 0.02896546  # kg mol^-1
 P_ATM = 101325.0  # Pa
 T_TABLE_MIN, T_TABLE_MAX = 273.16, 420.0  # K, range of the saturation tables
+
+
+def PropsSI(*args):  # noqa: N802 - CoolProp's name
+    """CoolProp's ``PropsSI``, imported when first needed (the import takes seconds)."""
+    from CoolProp.CoolProp import PropsSI as props
+
+    return props(*args)
 
 
 @dataclass(frozen=True)

@@ -29,6 +29,7 @@ import json
 import math
 import os
 import shutil
+import sys
 import time
 import tomllib
 import xml.etree.ElementTree as ET
@@ -361,7 +362,11 @@ class RunFolder:
         if (self.work / "snapshots.h5").exists():
             write_xdmf(self.work / "snapshots.h5")
         if figures is not None:
-            figures(self.work)
+            try:
+                figures(self.work)
+            except Exception as err:  # noqa: BLE001 - a figure never costs the results written above
+                print(f"dropsph: warning: the figures failed ({type(err).__name__}: {err}); the results are "
+                      f"complete; draw them again with: dropsph figure {out}", file=sys.stderr)
         (self.work / CHECKPOINT).unlink(missing_ok=True)
         shutil.rmtree(self.work / PARTS, ignore_errors=True)
         replace_folder(self.work, out)

@@ -20,7 +20,7 @@ from pathlib import Path
 
 from .config import Case, CaseError
 from .folder_lock import FolderLock
-from .loop import Job, drive
+from .loop import Interrupted, Job, drive
 from .checkpoint import CHECKPOINT
 from .run_folder import PARTS, RunFolder, partial_folder, read_checkpoint, read_history, replace_folder
 from .scenarios import case_data, case_toml, load_case, read_case_file, scenario_of, with_overrides
@@ -166,6 +166,9 @@ def _complete(case: Case, job, folder: RunFolder, out: Path, start: float, progr
             bar.update(job.t)
         try:
             drive(job, folder, bar)
+        except Interrupted as err:
+            err.folder = out
+            raise
         finally:
             if bar is not None:
                 bar.close()
