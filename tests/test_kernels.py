@@ -26,10 +26,18 @@ def test_kernel_integrates_to_one_exactly_1d_2d_3d():
 
 
 def test_paper_2d_prefactor_would_not_normalise():
-    # eq 8 printed with 15/(14 pi h^2): three times the correct 5/(14 pi h^2)
-    h = 1.0
-    two_d = quad(lambda r: 2 * np.pi * r * cubic_spline(r, h, 2), 0, 2 * h, points=[h])[0]
-    assert two_d * 3.0 == pytest.approx(3.0)
+    """Eq 8 as printed, ``15/(14 pi h^2)`` times the printed shape, integrates to 3 in 2-D; the
+    kernel used is that shape with ``5/(14 pi h^2)``."""
+    h = 0.8
+
+    def shape(r):
+        q = r / h
+        return (2 - q) ** 3 - 4 * (1 - q) ** 3 if q < 1 else ((2 - q) ** 3 if q < 2 else 0.0)
+
+    printed = quad(lambda r: 2 * np.pi * r * 15 / (14 * np.pi * h * h) * shape(r), 0, 2 * h, points=[h])[0]
+    assert printed == pytest.approx(3.0, abs=1e-10)
+    r = np.linspace(0.0, 2.2 * h, 50)
+    assert np.allclose(cubic_spline(r, h, 2), [5 / (14 * np.pi * h * h) * shape(v) for v in r], rtol=1e-13, atol=0)
 
 
 @pytest.mark.parametrize("dim", [1, 2, 3])

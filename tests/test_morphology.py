@@ -193,3 +193,22 @@ def test_contact_angle_falls_as_the_liquid_solid_attraction_grows():
     assert weak.samples > 10 and strong.samples > 10
     assert weak.angle_deg > 110.0  # non-wetting: the drop beads up
     assert strong.angle_deg < 75.0  # wetting: the drop spreads
+
+
+def test_kirkwood_buff_kinetic_and_virial_terms_enter_with_one_sign():
+    """p_N - p_T from the agitation (normal velocities) and from a repulsive normal pair both raise
+    the tension; the Laplace estimate adds its kinetic pressure the same way."""
+    from dropsph.calibrate import _slab_tension
+    from dropsph.kernels import smoothing_length
+    from dropsph.neighbours import Boundaries, build_pairs
+
+    l0, L, rho = 0.25e-3, 8 * 0.25e-3, 998.0
+    x = np.array([[0.5 * L, 1e-3], [0.5 * L + 1e-3, 5e-3]])  # farther apart than the cut-off: no pair force
+    pairs = build_pairs(x, smoothing_length(l0), Boundaries(periodic=((0, 0.0, L),)))
+    v = np.array([[0.0, 0.01], [0.0, -0.01]])
+    m = rho * l0**2
+    kinetic = _slab_tension(x, v, pairs, l0, 3.1 * l0, 0.0, rho, L)
+    assert kinetic == pytest.approx(m * 2 * 0.01**2 / (2 * L), rel=1e-12)
+    close = np.array([[0.5 * L, 1e-3], [0.5 * L, 1e-3 + 0.5 * l0]])  # closer than l0 along y: repelled
+    pairs = build_pairs(close, smoothing_length(l0), Boundaries(periodic=((0, 0.0, L),)))
+    assert _slab_tension(close, np.zeros_like(close), pairs, l0, 3.1 * l0, 1.0, rho, L) > 0

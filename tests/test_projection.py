@@ -40,7 +40,7 @@ def test_exact_ppe_is_symmetric_and_consistent_with_the_operators(rng):
     assert 0 < free.sum() < p.n
 
 
-@pytest.mark.parametrize("ppe, reduction", [("exact", 1e-2), ("shao-lo", None)])
+@pytest.mark.parametrize("ppe, reduction", [("exact", 1e-14), ("shao-lo", None)])
 def test_projection_reduces_the_predictor_divergence(rng, ppe, reduction):
     p = patch(noise=0.05, rng=rng)
     p.v = swirl(p.x)
@@ -51,7 +51,7 @@ def test_projection_reduces_the_predictor_divergence(rng, ppe, reduction):
     before = np.sqrt(np.mean(last["div_predictor"][~free] ** 2))
     after = np.sqrt(np.mean(divergence(solver.p.v, p.volume, last["pairs"])[~free] ** 2))
     if reduction is not None:
-        assert after < reduction * before  # at least two orders of magnitude
+        assert after < reduction * before  # divergence-free to round-off (6e-16 of the predictor's measured)
     else:
         assert after < before  # Shao & Lo's approximate projection: a partial reduction
 

@@ -52,5 +52,31 @@ def test_stefan_correction_raises_evaporation_and_lowers_heat_transfer():
     q0, m0 = base.fluxes(340.0, 50.0, 0.05)
     q1, m1 = stefan.fluxes(340.0, 50.0, 0.05)
     assert m1 > m0
+    # the heat conducted from the gas falls by the Ackermann factor phi / (e^phi - 1), phi = m'' c_p,v / alpha
+    sensible = [TransferLaw(GasState(360.0, 0.1), Antoine(), Antoine(), stefan=s, latent_heat=False).fluxes(340.0, 50.0, 0.05)[0]
+                for s in (False, True)]
+    phi = m1 * air(350.0).vapour_heat_capacity / 50.0
+    assert sensible[1] < sensible[0]
+    assert sensible[1] / sensible[0] == pytest.approx(phi / np.expm1(phi), rel=1e-12)
+    assert q1 == pytest.approx(sensible[1] - latent_heat(340.0) * m1, rel=1e-12)
     # the wet-bulb temperature stays below the gas temperature
     assert quasi_steady(stefan, water_liquid(330.0)).wet_bulb_temperature < 360.0
+
+
+def test_a_droplet_in_a_221_C_gas_with_the_stefan_correction_runs_and_writes_its_summary(tmp_path, run_cli):
+    import json
+
+    out = tmp_path / "hot"
+    r = run_cli("run", "fig1-heatup", "--quiet", "--out", out, "--set", "model='reference1d'", "--set",
+                "gas.temperature_K=494.15", "--set", "gas.relative_humidity=0.01", "--set", "transfer.stefan=true",
+                "--set", "liquid.reference_temperature_K=350")
+    assert r.returncode == 0, r.stderr
+    text = (out / "summary.json").read_text()
+    assert "NaN" not in text and "Infinity" not in text
+    s = json.loads(text)
+    assert 320.0 < s["wet_bulb_temperature_K"] < 373.15  # below boiling, above the start
+    assert (out / "history.csv").exists()
+    # the surface law stays finite at and above the boiling point (trial states of the solver)
+    law = TransferLaw(GasState(494.15, 0.01), IAPWS(), IAPWS(), stefan=True)
+    q, m = law.fluxes(np.array([360.0, 373.2, 380.0, 450.0]), 50.0, 0.05)
+    assert np.all(np.isfinite(q)) and np.all(np.isfinite(m)) and np.all(np.diff(m) > 0)

@@ -10,7 +10,9 @@ factors, and asks that this parameterisation "be validated intensely".  Three me
   no dynamics; ``sigma`` is linear in ``s``.
 * :func:`relaxed_surface_tension`: the same mechanical surface tension of a periodic liquid slab
   that has moved under its own forces (the surface layers relax from the lattice), averaged over
-  time, with the kinetic term of the particles' agitation, ``- sum_i m (v_y^2 - v_x^2) / 2L``.
+  time, with the kinetic term of the particles' agitation, ``+ sum_i m (v_y^2 - v_x^2) / 2L`` (the
+  kinetic part of the pressure tensor, ``P_kin = sum_i m v_i v_i / V``, enters ``p_N - p_T`` like the
+  virial part, as the Laplace estimate below adds it to the pressure).
   It converges as the slab grows (tested; ``dropsph calibrate --slab``) and with the time step:
   the particles' agitation grows with the step, so the default step is a quarter of a
   millisecond at ``s = 1 m s^-2`` (scaled by ``1/sqrt(s)``, the model's time scale).
@@ -61,7 +63,7 @@ def _slab_tension(x, v, pairs, spacing, cutoff, s, density, L):
     w = f * (pairs.xij[:, 1] ** 2 - pairs.xij[:, 0] ** 2) / np.where(pairs.r > 0, pairs.r, np.inf)
     m = density * spacing**2
     u = v - v.mean(axis=0)
-    kinetic = -m * float(np.sum(u[:, 1] ** 2 - u[:, 0] ** 2))
+    kinetic = m * float(np.sum(u[:, 1] ** 2 - u[:, 0] ** 2))  # p_N - p_T of the agitation
     return float((0.5 * m * w.sum() + kinetic) / (2.0 * L))
 
 

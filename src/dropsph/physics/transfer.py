@@ -146,4 +146,5 @@ def _log1p_over(b):
 def _phi_over_expm1(phi):
     phi = np.asarray(phi, float)
     small = np.abs(phi) < 1e-8
-    return np.where(small, 1.0 - 0.5 * phi, np.where(small, 1.0, phi) / np.expm1(np.where(small, 1.0, phi)))
+    big = np.minimum(np.where(small, 1.0, phi), 700.0)  # beyond: phi / (e^phi - 1) is 0 to double precision
+    return np.where(small, 1.0 - 0.5 * phi, big / np.expm1(big))
