@@ -1,14 +1,11 @@
 """Every bad input a user can give the command line: exit 2, one line on stderr naming the problem,
 nothing written or changed, within 10 s and 1 GB (tracemalloc peak) each."""
 
-import json
-import os
 import time
 import tracemalloc
 from pathlib import Path
 
 import h5py
-import numpy as np
 import pytest
 
 SHORT_SUSPENSION = ("suspension-small-weak", "--quiet", "--set", "run.t_end_s=0.025", "--set",

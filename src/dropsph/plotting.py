@@ -71,6 +71,15 @@ def figure1(results: dict, path: Path) -> None:
 PAPER_TIMES_S = (0.0, 0.075, 0.5, 1.0, 2.0)
 
 
+def _scale_bar(half_width_mm: float) -> float:
+    """A round length [mm] of about a quarter of a frame ``2 half_width_mm`` wide."""
+    target = 0.5 * half_width_mm
+    for step in (0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 50.0):
+        if step >= 0.5 * target:
+            return step
+    return 100.0
+
+
 def read_snapshots(path: Path, needs=()) -> list[tuple[float, dict]]:
     """All snapshots of ``snapshots.h5`` as ``(t_s, {field: array})``, in time order; a truncated
     or foreign file, or one without the fields ``needs`` (named, with the version that wrote the
@@ -102,7 +111,8 @@ def suspension_snapshots_figure(runs: dict, path: Path, times=PAPER_TIMES_S) -> 
     (the nearest snapshot is drawn, its time in the title); solids red, liquid blue.
 
     ``runs[label] = path of snapshots.h5``."""
-    fig, axes = plt.subplots(len(runs), len(times), figsize=(2.6 * len(times), 2.7 * len(runs)), squeeze=False)
+    fig, axes = plt.subplots(len(runs), len(times), figsize=(2.6 * len(times), 2.7 * len(runs) + 0.3), squeeze=False,
+                             layout="constrained")
     for row, (label, snap_path) in enumerate(runs.items()):
         snaps = read_snapshots(Path(snap_path), needs=("x", "phase"))
         ts = np.array([t for t, _ in snaps])
@@ -124,8 +134,13 @@ def suspension_snapshots_figure(runs: dict, path: Path, times=PAPER_TIMES_S) -> 
             ax.set_title(f"{1e3 * ts[k]:.0f} ms", fontsize=9)
             if col == 0:
                 ax.set_ylabel(label, fontsize=9)
-    fig.tight_layout()
-    fig.savefig(path, dpi=130)
+                bar = _scale_bar(lim)
+                ax.plot([-0.9 * lim, -0.9 * lim + bar], [-0.9 * lim] * 2, color="k", lw=2)
+                ax.text(-0.9 * lim + 0.5 * bar, -0.85 * lim, f"{bar:g} mm", ha="center", va="bottom", fontsize=7)
+    handles = [plt.Line2D([], [], ls="", marker="o", color=c, label=n) for n, c in (("liquid", "tab:blue"),
+                                                                                    ("solid", "tab:red"))]
+    fig.legend(handles=handles, loc="outside lower center", fontsize=8, ncol=2, frameon=False)
+    fig.savefig(path, dpi=130, bbox_inches="tight", pad_inches=0.1)
     plt.close(fig)
 
 
@@ -200,19 +215,26 @@ def porous_snapshots_figure(snapshots: Path, path: Path, columns: int = 5) -> No
     snaps = read_snapshots(Path(snapshots), needs=("x", "phase", "vapour_pressure"))
     pick = np.unique(np.linspace(0, len(snaps) - 1, min(columns, len(snaps))).round().astype(int))
     vmax = max(float(np.max(s["vapour_pressure"])) for _, s in snaps)
-    fig, ax = plt.subplots(1, len(pick), figsize=(3.2 * len(pick), 3.4), squeeze=False)
-    for a, k in zip(ax[0], pick):
+    fig, ax = plt.subplots(1, len(pick), figsize=(3.0 * len(pick) + 1.0, 3.2), squeeze=False, sharey=True,
+                           layout="constrained")
+    for col, (a, k) in enumerate(zip(ax[0], pick)):
         t, s = snaps[k]
-        x, ph = s["x"], s["phase"]
+        x, ph = 1e3 * s["x"], s["phase"]
         gas = (ph == 2) | (ph == 4)
-        a.scatter(x[ph == 1, 0], x[ph == 1, 1], s=3, c="tab:red", linewidths=0)
-        a.scatter(x[ph == 0, 0], x[ph == 0, 1], s=3, c="tab:blue", linewidths=0)
-        sc = a.scatter(x[gas, 0], x[gas, 1], s=0.8, c=s["vapour_pressure"][gas], cmap="viridis", vmin=0, vmax=vmax,
-                       linewidths=0)
+        a.scatter(x[ph == 1, 0], x[ph == 1, 1], s=3, c="tab:red", linewidths=0, label="solid")
+        a.scatter(x[ph == 0, 0], x[ph == 0, 1], s=3, c="tab:blue", linewidths=0, label="liquid")
+        sc = a.scatter(x[gas, 0], x[gas, 1], s=3, c=s["vapour_pressure"][gas], cmap="viridis", vmin=0, vmax=vmax,
+                       linewidths=0, marker="s")
         a.set_aspect("equal")
-        a.set_axis_off()
+        a.set_xlabel("x [mm]", fontsize=8)
+        if col == 0:
+            a.set_ylabel("y [mm]", fontsize=8)
+        a.tick_params(labelsize=7)
         a.set_title(f"{t:.0f} s", fontsize=9)
-    fig.colorbar(sc, ax=ax[0].tolist(), shrink=0.8, label="vapour pressure [Pa]")
+    fig.colorbar(sc, ax=ax[0].tolist(), shrink=0.8, label="gas: vapour pressure [Pa]")
+    fig.legend(handles=[plt.Line2D([], [], ls="", marker="o", color=c, label=n)
+                        for n, c in (("liquid", "tab:blue"), ("solid", "tab:red"))],
+               loc="outside lower center", ncol=2, fontsize=8, frameon=False)
     fig.savefig(path, dpi=120)
     plt.close(fig)
 

@@ -225,17 +225,37 @@ def _figure(spec: SweepSpec, runs, rows: list[dict], path: Path) -> None:
             xv, yv = r.get(x), r.get(y)
             if _finite(xv) and _finite(yv):
                 series.setdefault(tuple(r.get(k) for k in others), []).append((xv, yv))
-        for label, pts in series.items():
+        styles = ("-", "--", ":", "-.")
+        markers = ("o", "s", "^", "D", "v", "P", "X")
+        for n, (label, pts) in enumerate(series.items()):
             pts.sort()
-            name = ", ".join(f"{k}={v}" for k, v in zip(others, label)) or None
-            ax.plot([p[0] for p in pts], [p[1] for p in pts], "o-", label=name)
-        ax.set_xlabel(x)
-        ax.set_ylabel(y)
+            name = ", ".join(f"{axis_label(k)} = {v}" for k, v in zip(others, label)) or None
+            ax.plot([p[0] for p in pts], [p[1] for p in pts], ls=styles[n % len(styles)],
+                    marker=markers[n % len(markers)], alpha=0.85, label=name)
+        ax.set_xlabel(axis_label(x))
+        ax.set_ylabel(axis_label(y))
         if len(series) > 1:
             ax.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
+
+
+_UNITS = (("_m2_s", "m²/s"), ("_kg_m2", "kg/m²"), ("_kg_s", "kg/s"), ("_kg_m3", "kg/m³"), ("_m_s2", "m/s²"),
+          ("_m_s", "m/s"), ("_W_m2K", "W/(m² K)"), ("_Pa_s", "Pa s"), ("_Pa", "Pa"), ("_K", "K"), ("_m", "m"),
+          ("_s", "s"), ("_spacings", "spacings"))
+
+
+def axis_label(key: str) -> str:
+    """A readable axis label of a case key or summary output: ``geometry.solid_pitch_spacings`` ->
+    ``solid pitch [spacings]``, ``gas.temperature_K`` -> ``gas temperature [K]``,
+    ``mean_pore_size_m`` -> ``mean pore size [m]``."""
+    section, _, name = key.rpartition(".")
+    prefix = f"{section.replace('_', ' ')} " if section and section != "geometry" else ""
+    for suffix, unit in _UNITS:
+        if name.endswith(suffix) and len(name) > len(suffix):
+            return f"{prefix}{name[:-len(suffix)].replace('_', ' ')} [{unit}]"
+    return prefix + name.replace("_", " ")
 
 
 def _finite(v) -> bool:
