@@ -31,6 +31,7 @@ bench: $(STAMP)
 	$(PY) benchmarks/rve.py
 	$(PY) benchmarks/porous_layer.py
 	$(PY) benchmarks/driver_overhead.py
+	$(PY) benchmarks/startup.py
 
 clean:
 	rm -rf $(VENV) runs results .pytest_cache

@@ -18,10 +18,10 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+from .checkpoint import CHECKPOINT
 from .config import Case, CaseError
 from .folder_lock import FolderLock
 from .loop import Interrupted, Job, drive
-from .checkpoint import CHECKPOINT
 from .run_folder import PARTS, RunFolder, partial_folder, read_checkpoint, read_history, replace_folder
 from .scenarios import case_data, case_toml, load_case, read_case_file, scenario_of, with_overrides
 
