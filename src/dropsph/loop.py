@@ -155,7 +155,10 @@ class Job:
 
 
 class MemoryRecorder:
-    """Keeps nothing but the job's rows (which the job holds): no files, snapshots or checkpoints."""
+    """Keeps nothing but the job's rows (which the job holds): no files, snapshots or checkpoints.
+    A recorder offers ``keeps_checkpoints``, ``keeps_snapshots``, ``start(job)``, ``row(row,
+    previous)``, ``snapshot(index, t, fields)``, ``checkpoint_due(t)``, ``checkpoint(job)`` and
+    ``failed(good_job, text)`` (:class:`~dropsph.run_folder.RunFolder` writes them to a folder)."""
 
     keeps_checkpoints = False
     keeps_snapshots = False
@@ -228,7 +231,7 @@ def _record(job: Job, recorder) -> None:
     index = len(job.rows)
     last = job.k >= len(job.times) - 1 and index > 0
     stop = index > 0 and job.stop(row)
-    if getattr(recorder, "keeps_snapshots", True) and (index % job.snapshot_every == 0 or last or stop):
+    if recorder.keeps_snapshots and (index % job.snapshot_every == 0 or last or stop):
         recorder.snapshot(job.snapshots, job.t, job.fields())
         job.snapshots += 1
     job.rows.append(row)

@@ -295,6 +295,7 @@ class RunFolder:
     ``interval_s`` of simulated time (0: none), and the failure record."""
 
     keeps_checkpoints = True
+    keeps_snapshots = True
 
     def __init__(self, work: Path, config_toml: str, wall_s: float = 300.0, interval_s: float = 0.0):
         self.work = Path(work)
