@@ -99,8 +99,9 @@ def test_a_newline_in_the_description_is_refused(place, run_cli):
 
 def test_two_runs_on_one_folder_the_second_is_refused_and_the_first_finishes(tmp_path):
     out = tmp_path / "run"
-    args = [sys.executable, "-m", "dropsph.cli", "run", "suspension-small-weak", "--quiet", "--set", "run.t_end_s=0.3",
-            "--set", "geometry.radius_m=2.5e-3", "--out", str(out)]
+    # long enough (about 10 s here) to outlast the start of two more processes on a loaded machine
+    args = [sys.executable, "-m", "dropsph.cli", "run", "suspension-small-weak", "--quiet", "--set", "run.t_end_s=1.5",
+            "--set", "run.output_interval_s=0.1", "--set", "geometry.radius_m=2.5e-3", "--out", str(out)]
     first = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     lock = tmp_path / "run.lock"
     deadline = time.monotonic() + 60
@@ -112,6 +113,7 @@ def test_two_runs_on_one_folder_the_second_is_refused_and_the_first_finishes(tmp
     assert f"being written by process {first.pid}" in second.stderr and len(second.stderr.strip().splitlines()) == 1
     resume = subprocess.run([sys.executable, "-m", "dropsph.cli", "run", "--resume", str(out)], capture_output=True,
                             text=True)
+    assert first.poll() is None, "the first run ended before the resume was tried"
     assert resume.returncode == 2 and f"process {first.pid}" in resume.stderr
     stdout, stderr = first.communicate(timeout=300)
     assert first.returncode == 0, stderr
