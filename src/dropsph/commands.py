@@ -6,7 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from .config import CaseError
-from .run_folder import read_history
+from .run_folder import read_history_rows
 from .scenarios import read_case_file, scenario_of
 from .scenarios.suspension import MORPHOLOGY_KEYS
 
@@ -57,11 +57,10 @@ def cmd_figure(args) -> int:
         if not snap.exists():
             raise CaseError(f"not a run folder (no snapshots.h5): {folder}")
         runs[label] = snap
-        h = read_history(Path(folder) / "history.csv")
-        if "normalised_drying_rate" not in h:
+        rows = read_history_rows(Path(folder) / "history.csv")
+        if not rows or "normalised_drying_rate" not in rows[0]:
             raise CaseError(f"{folder}: not a suspension run (no morphology history)")
-        n = len(h["t_s"])
-        hist[label] = [{k: h[k][i] for k in h} for i in range(n)]
+        hist[label] = rows
     out = Path(args.out)
     if out.is_dir():
         raise CaseError(f"--out {out}: is a folder; name the figure file (e.g. {out / 'suspension.png'})")
@@ -87,8 +86,7 @@ def _redraw(folders) -> int:
         case = read_case_file(folder / "config.toml") if (folder / "config.toml").is_file() else None
         if case is None:
             raise CaseError(f"not a run folder (no config.toml): {folder}")
-        h = read_history(folder / "history.csv")
-        rows = [{k: float(v[i]) for k, v in h.items()} for i in range(len(h["t_s"]))]
+        rows = read_history_rows(folder / "history.csv")
         try:
             scenario_of(case).figures(case, rows, folder)
         except (ValueError, KeyError) as err:

@@ -42,8 +42,9 @@ class FolderLock:
             os.close(fd)
         return None
 
-    def busy(self) -> FolderBusy:
-        return FolderBusy(f"{self.out} is being written by process {self.holder() or 'unknown'} "
+    def busy(self, holder: str | None = None) -> FolderBusy:
+        """The one-line error naming the process that holds the lock (``holder``, else read now)."""
+        return FolderBusy(f"{self.out} is being written by process {holder or self.holder() or 'unknown'} "
                           f"(lock {self.path}); wait for it or stop it")
 
     def __enter__(self) -> "FolderLock":

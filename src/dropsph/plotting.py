@@ -10,6 +10,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from .version import __version__  # noqa: E402
+
 
 def _col(rows, key):
     return np.array([r[key] for r in rows], float)
@@ -85,8 +87,6 @@ def read_snapshots(path: Path, needs=()) -> list[tuple[float, dict]]:
     or foreign file, or one without the fields ``needs`` (named, with the version that wrote the
     file where it is another), raises ValueError naming it."""
     import h5py
-
-    from .version import __version__
 
     out = []
     try:

@@ -126,6 +126,12 @@ def read_history(path: Path) -> dict[str, np.ndarray]:
         raise CaseError(f"{path}: damaged history ({err})") from None
 
 
+def read_history_rows(path: Path) -> list[dict]:
+    """``history.csv`` as rows (one dict of floats per output time), as a run holds them."""
+    h = read_history(path)
+    return [{k: float(v[i]) for k, v in h.items()} for i in range(len(h["t_s"]))]
+
+
 def write_table(path: Path, rows: list[dict]) -> None:
     """A CSV of ``rows`` with columns in order of first appearance (None and missing as empty;
     text quoted where it needs it), written atomically (``sweep.csv``)."""

@@ -22,7 +22,7 @@ from .checkpoint import CHECKPOINT
 from .config import Case, CaseError
 from .folder_lock import FolderLock
 from .loop import Interrupted, Job, drive
-from .run_folder import PARTS, RunFolder, partial_folder, read_checkpoint, read_history, replace_folder
+from .run_folder import PARTS, RunFolder, partial_folder, read_checkpoint, read_history_rows, replace_folder
 from .scenarios import case_data, case_toml, load_case, read_case_file, scenario_of, with_overrides
 
 
@@ -88,8 +88,10 @@ def check_out(out: str | Path, force: bool = False, locked: bool = False) -> Pat
         raise CaseError(f"--out {text}: {parent} is not a folder")
     if not os.access(parent, os.W_OK | os.X_OK):
         raise CaseError(f"--out {text}: cannot write in {parent}")
-    if not locked and FolderLock(out).holder() is not None:
-        raise FolderLock(out).busy()
+    lock = FolderLock(out)
+    holder = None if locked else lock.holder()
+    if holder is not None:
+        raise lock.busy(holder)
     if not force:
         if is_run_folder(out):
             raise CaseError(f"--out {text}: is a finished run; give --force to replace it")
@@ -149,8 +151,7 @@ def _resume(work: Path, out: Path, case: Case, progress: bool, figures: bool) ->
         # killed after every file was written, before the rename: finish that
         shutil.rmtree(work / PARTS, ignore_errors=True)
         replace_folder(work, out)
-        h = read_history(out / "history.csv")
-        rows = [{k: float(v[i]) for k, v in h.items()} for i in range(len(h["t_s"]))]
+        rows = read_history_rows(out / "history.csv")
         return RunResult(folder=out, history=rows, summary=json.loads((out / "summary.json").read_text()))
     start = time.perf_counter()
     job = read_checkpoint(work, Job) if (work / CHECKPOINT).exists() else scenario_of(case).job(case)
