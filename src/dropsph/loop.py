@@ -11,9 +11,10 @@ calibrations).  :func:`drive` steps a job to its end::
         anchor = the job, pickled in memory       (only when the recorder keeps checkpoints)
         while t < t_out:
             dt = policy.step(model, t_out)        advance: the fixed step, or
-                                                  min(dt_max, stable_dt, event_dt); cut at t_out
+                                                  min(dt_max, stable_dt, event_dt); the time
+                                                  to t_out split into equal steps within it
             health check: finite fields, particles inside the domain, the solves converged,
-                          dt >= dt_min unless t_out cut it
+                          the limit >= dt_min unless t_out imposed it
                 on failure: replay from the anchor to the step before, checkpoint it, raise
             job.after_step()
             if a checkpoint is due: checkpoint
@@ -77,9 +78,14 @@ def output_times(t_end: float, interval: float) -> np.ndarray:
 @dataclass(frozen=True)
 class StepPolicy:
     """How long each step is [s]: ``dt_fixed`` in place of the model's stability limit when > 0,
-    else ``min(dt_max, model.stable_dt())``; never past the model's next discrete event
-    (``model.event_dt()``, where it has one: a particle that empties) nor the output time.  A step
-    below ``dt_min`` that the output time did not cut short is a collapsed step."""
+    else ``min(dt_max, model.stable_dt())``, and never past the model's next discrete event
+    (``model.event_dt()``, where it has one: a particle that empties).  That is the step's limit.
+    The time to the output time is split into the fewest equal steps within the limit, so no
+    step is a sliver left over before an output time (a step far shorter than its neighbours
+    lets a step-size-dependent term, such as the projection's density source, kick the
+    particles): while the limit holds, every step is more than half of it (or the whole time to
+    the output, where that is shorter).  A limit below ``dt_min`` that the output time did not
+    impose is a collapsed step."""
 
     dt_max: float = np.inf
     dt_fixed: float = 0.0
@@ -91,15 +97,15 @@ class StepPolicy:
         return cls(dt_max=numerics.dt_max_s, dt_fixed=numerics.dt_fixed_s, dt_min=numerics.dt_min_s)
 
     def step(self, model, t_out: float) -> tuple[float, float]:
-        """One step of ``model`` towards ``t_out``; returns (step taken, step requested) [s]."""
+        """One step of ``model`` towards ``t_out``; returns (step taken, the step's limit) [s]."""
         wanted = t_out - model.t
-        dt = self.dt_fixed if self.dt_fixed > 0 else min(self.dt_max, model.stable_dt())
+        limit = self.dt_fixed if self.dt_fixed > 0 else min(self.dt_max, model.stable_dt())
         event = getattr(model, "event_dt", None)
         if event is not None:
-            dt = min(dt, event())
-        dt = min(dt, wanted)
+            limit = min(limit, event())
+        dt = wanted / max(1.0, np.ceil(wanted / limit * (1.0 - 1e-9))) if limit > 0 else 0.0
         model.step(dt)
-        return dt, wanted
+        return dt, limit
 
 
 class Job:
@@ -128,7 +134,7 @@ class Job:
         return self.model.steps
 
     def advance(self, t_out: float) -> tuple[float, float]:
-        """One step towards ``t_out`` [s]; returns (step taken, step requested) [s]."""
+        """One step towards ``t_out`` [s]; returns (step taken, the step's limit) [s]."""
         return self.policy.step(self.model, t_out)
 
     def after_step(self) -> None:
@@ -281,13 +287,13 @@ def _drive(job: Job, recorder, progress, signals: _Signals) -> None:
         while model.t < t_stop:
             t0, steps = model.t, model.steps
             try:
-                taken, wanted = job.advance(t_out)
+                _, limit = job.advance(t_out)
             except (RuntimeError, FloatingPointError, ZeroDivisionError, ValueError) as err:
                 model.t, model.steps = t0, steps  # the message names the step that failed
                 _fail(job, recorder, anchor, t_out, str(err))
             problem = health(job)
-            if problem is None and not taken >= dt_min and taken < wanted * (1 - 1e-9):
-                problem = f"time step collapsed to {taken:.3g} s (numerics.dt_min_s = {dt_min:.3g} s)"
+            if problem is None and not limit >= dt_min and limit < (t_out - t0) * (1 - 1e-9):
+                problem = f"time step collapsed to {limit:.3g} s (numerics.dt_min_s = {dt_min:.3g} s)"
             if problem is not None:
                 model.t, model.steps = t0, steps
                 _fail(job, recorder, anchor, t_out, problem)

@@ -205,7 +205,8 @@ class PairList:
 
     ``indptr`` (N+1,); per pair: ``j`` source index (N-range), ``jext`` index into the
     ghost-extended set, ``sign`` (nnz, dim) mirror signs of ``j``, ``xij`` (nnz, dim) m,
-    ``r`` (nnz,) m, ``w`` (nnz,) m^-dim, ``dwdr`` (nnz,) m^-(dim+1).  ``h`` m, ``dim``.
+    ``r`` (nnz,) m, ``w`` (nnz,) m^-dim, ``dwdr`` (nnz,) m^-(dim+1).  ``h`` m, ``dim``;
+    ``boundaries``: the symmetry planes and periodic directions the ghosts stand for.
     """
 
     indptr: np.ndarray
@@ -219,6 +220,7 @@ class PairList:
     h: float
     dim: int
     i: np.ndarray = field(default=None)
+    boundaries: Boundaries = field(default_factory=Boundaries)
 
     def __post_init__(self):
         if self.i is None:
@@ -235,7 +237,7 @@ class PairList:
         indptr = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
         return PairList(indptr=indptr, j=self.j[keep], jext=self.jext[keep], sign=self.sign[keep],
                         xij=self.xij[keep], r=self.r[keep], w=self.w[keep], dwdr=self.dwdr[keep],
-                        h=self.h, dim=self.dim, i=self.i[keep])
+                        h=self.h, dim=self.dim, i=self.i[keep], boundaries=self.boundaries)
 
 
 def build_pairs(x: np.ndarray, h: float, boundaries: Boundaries = Boundaries(), active: np.ndarray | None = None) -> PairList:
@@ -259,4 +261,5 @@ def build_pairs(x: np.ndarray, h: float, boundaries: Boundaries = Boundaries(), 
     w = np.empty(nnz)
     dwdr = np.empty(nnz)
     _pair_geometry(x, g.x, indptr, jext, float(h), dim, xij, r, w, dwdr)
-    return PairList(indptr=indptr, j=g.source[jext], jext=jext, sign=g.sign[jext], xij=xij, r=r, w=w, dwdr=dwdr, h=float(h), dim=dim)
+    return PairList(indptr=indptr, j=g.source[jext], jext=jext, sign=g.sign[jext], xij=xij, r=r, w=w, dwdr=dwdr, h=float(h), dim=dim,
+                    boundaries=boundaries)

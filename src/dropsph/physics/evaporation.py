@@ -1,7 +1,7 @@
 """Free-surface evaporation of moving liquid particles through CSF surface weights (paper eq 15).
 
 With the gas omitted, each liquid particle loses ``dm_i/dt = -A_i m''`` with its surface area
-``A_i = V_i s_i`` (:func:`~dropsph.physics.surface.surface_weight`, colour 1 on liquid and solid
+``A_i = V_i s_i`` (:func:`~dropsph.physics.surface.surface_areas`, colour 1 on liquid and solid
 particles, so liquid shielded by solids does not evaporate).  ``m''`` [kg m^-2 s^-1] comes from
 the surface law of eq 15 or, as in the paper's suspension runs, from the drying-rate scaling
 "five layers of liquid particles would evaporate on a flat surface within a second":

@@ -1,25 +1,37 @@
-"""CSF surface weights: the interface area density of each particle (paper eq 12-13).
+"""CSF surface areas: the interface area of each particle (paper eq 12-13).
 
 A flux per unit area ``f_A`` becomes a flux per unit volume ``f_V = f_A * s_i`` (eq 12) with the
-surface weight ``s_i`` [m^-1].  dropsph computes it from the colour gradient (eq 13) with the
-colour 1 on every condensed particle (liquid and solid) and 0 elsewhere, so a liquid particle
-shielded by solids gets no surface:
+surface weight ``s_i`` [m^-1]; dropsph works with the particle's area ``A_i = V_i s_i``.  The
+colour is 1 on every condensed particle (liquid and solid) and 0 elsewhere, so a liquid particle
+shielded by solids gets no surface.  With the colour gradient ``grad c_i = sum_j V_j grad_i W_ij``
+(eq 13), ``a_i = -V_i grad c_i`` points out of the body and its size is the raw area.
 
-    s_i = |grad c_i| / [c]_eff * (1 + delta * kappa_i)
+The raw area is not the area: with the gas omitted the condensed side holds only about half of
+the colour jump (DESIGN erratum 6), the band of weights lies a depth below the surface where a
+curved surface has less area, and on a lattice the share of the jump depends on how the lattice
+meets the surface.  dropsph makes it the area in three steps:
 
-Two corrections make the summed effective area ``sum_i V_i s_i`` equal the geometric area:
+1. **Projection.**  The area element is the component of ``a_i`` along the kernel-smoothed
+   normal ``nbar_i`` (``sum_j a_j W_ij`` with the self term, normalised), ``w_i = max(a_i . nbar_i, 0)``:
+   the lattice's staircase tilts the raw ``a_i``; the smoothed normal does not follow it.
+2. **Curvature.**  ``w_i (1 + delta kappa_i)`` with the total curvature ``kappa_i = -div n`` on the
+   surface band.  ``delta`` is derived, not fitted: for a continuum body bounded by a sphere or
+   circle of curvature ``kappa``, the colour gradient integrated over the body is
+   ``A (1/2 - delta kappa / 2 + O(kappa^2))`` with ``delta = M1 = integral_{z>0} z W d^dim s``, half of
+   the flat band depth ``2 M1`` (:func:`kernel_surface_constants`).
+3. **Volume.**  Each connected body is scaled so that its areas satisfy the divergence theorem
+   ``sum_i A_i nbar_i . (x_i + b_i nbar_i - x0) = dim V`` with the body's volume ``V = sum_i V_i``:
+   ``x_i + b_i nbar_i`` is the surface point of the weight at ``x_i``, ``b_i = b0 - beta kappa_i`` the
+   band depth (``b0`` measured on the flat lattice, its curvature coefficient ``beta`` derived with
+   ``delta``).  ``x0`` is the body's volume centroid, or the plane of a mirror; periodic axes (and
+   axes closed by two mirrors) are left out of the sum and of ``dim``.  The factor corrects the
+   share of the jump the lattice gives (the discretisation) with a quantity the model knows
+   exactly, the body's volume.  A body with no usable sum (a single particle, no open axis) or
+   a factor outside ``[1/2, 2]`` of the flat lattice's (a body the kernel does not resolve) keeps
+   the flat normalisation ``1 / [c]_eff``.
 
-* ``[c]_eff``: with the gas omitted, the colour gradient summed over the condensed side covers
-  only about half of the jump (DESIGN erratum 6).  ``[c]_eff`` is the measured area density of a
-  flat lattice surface, so flat surfaces are exact.
-* ``1 + delta kappa_i``: the condensed-side sum lies at a mean depth below the surface, where a
-  curved surface has less area.  ``kappa_i`` is the local total curvature (``-div n``, with
-  ``n = grad c/|grad c|``, evaluated with a corrected gradient among surface-band particles);
-  ``delta`` [m] is measured once per kernel and dimension on a disc (2-D) or a sphere (3-D)
-  of 16 spacings radius; the tests check other radii, flat surfaces and cut-outs.
-
-Both constants depend only on the kernel, cut-off and dimension and are computed by
-:func:`surface_calibration` (cached).
+Lengths in the constants are in particle spacings; the constants depend only on the kernel, the
+cut-off and the dimension (:func:`surface_calibration`, cached).
 """
 
 from __future__ import annotations
@@ -28,49 +40,89 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
 
-from ..kernels import smoothing_length
-from ..lattice import ball, box
+from ..kernels import _w, cubic_spline, smoothing_length
+from ..lattice import box
 from ..neighbours import Boundaries, PairList, build_pairs
 from ..operators import _correction_matrices, colour_gradient, kernel_sum
 
 BAND_THRESHOLD = 0.1  # |grad c| * h above which a particle belongs to the surface band
+FACTOR_RANGE = (0.5, 2.0)  # volume factor relative to the flat lattice's beyond which it is not used
 
 
 @dataclass(frozen=True)
 class SurfaceCalibration:
-    """``jump``: effective colour jump [-]; ``delta_spacings``: curvature depth coefficient;
-    ``band_depth_spacings``: mean depth of the colour-gradient weights below a flat surface."""
+    """Constants of the area estimate, lengths in spacings.
+
+    ``jump``: raw area per unit area of a flat lattice surface [-]; ``band_depth_spacings``: mean
+    depth ``b0`` of the raw weights below a flat lattice surface; ``curvature_spacings``: ``delta``;
+    ``depth_curvature_spacings2``: ``beta`` [spacings^2], the band depth's change with curvature."""
 
     jump: float
-    delta_spacings: float
     band_depth_spacings: float
-
-
-def surface_weight(x, vol, condensed, pairs: PairList, spacing: float, cutoff_spacings: float):
-    """Surface weight ``s_i`` [m^-1] (N,), colour gradient (N, dim) [m^-1] and curvature ``kappa`` (N,) [m^-1].
-
-    ``x`` (N, dim) m, ``vol`` (N,) m^dim, ``condensed`` (N,) bool (liquid or solid, not removed).
-    Non-condensed particles get zero weight.
-    """
-    dim = x.shape[1]
-    cal = surface_calibration(dim, float(cutoff_spacings))
-    colour = condensed.astype(float)
-    vol_c = np.where(condensed, vol, 0.0)
-    grad_c = colour_gradient(colour, vol_c, pairs)
-    h = pairs.h
-    kappa = _curvature_signed(x, grad_c, vol_c, h, pairs, condensed)
-    s = np.linalg.norm(grad_c, axis=1) / cal.jump * (1.0 + cal.delta_spacings * spacing * kappa)
-    return np.where(condensed, np.maximum(s, 0.0), 0.0), grad_c, kappa
+    curvature_spacings: float
+    depth_curvature_spacings2: float
 
 
 def surface_areas(x, vol, present, pairs: PairList, spacing: float, cutoff_spacings: float):
-    """Effective surface area of every particle, ``A_i = V_i s_i`` (eq 12-13) [m^(dim-1)], zero where
-    not ``present``, and the curvature ``kappa`` (N,) [m^-1]; colour 1 on the ``present`` particles
-    with volumes ``vol`` [m^dim].  The one area function of the fixed particles, the evaporation of
-    moving ones and the suspension's outline."""
-    s, _, kappa = surface_weight(x, vol, present, pairs, spacing, cutoff_spacings)
-    return np.where(present, s * vol, 0.0), kappa
+    """Surface area of every particle ``A_i`` (N,) [m^(dim-1)], zero where not ``present``, and the
+    curvature ``kappa`` (N,) [m^-1] (paper eq 12-13 with the corrections of this module).
+
+    ``x`` (N, dim) m; ``vol`` (N,) m^dim the particles' volumes (colour 1 on the ``present`` ones);
+    the symmetry planes and periodic axes are those of ``pairs``.  The one area function of the
+    fixed particles, the evaporation of moving ones and the suspension's outline.
+    """
+    dim = x.shape[1]
+    n = len(x)
+    cal = surface_calibration(dim, float(cutoff_spacings))
+    vol_c = np.where(present, vol, 0.0)
+    grad_c = colour_gradient(present.astype(float), vol_c, pairs)
+    raw = -grad_c * vol_c[:, None]
+    kappa = _curvature_signed(x, grad_c, vol_c, pairs.h, pairs, present)
+    if dim == 1:
+        return np.where(present, np.linalg.norm(raw, axis=1) / cal.jump, 0.0), kappa
+    smooth = raw * _w(0.0, pairs.h, dim)
+    for a in range(dim):
+        smooth[:, a] += np.bincount(pairs.i, weights=raw[pairs.j, a] * pairs.sign[:, a] * pairs.w, minlength=n)
+    normal = smooth / np.maximum(np.linalg.norm(smooth, axis=1), 1e-300)[:, None]
+    weight = np.maximum(np.einsum("na,na->n", raw, normal), 0.0)
+    weight *= np.maximum(1.0 + cal.curvature_spacings * spacing * kappa, 0.0)
+    factor = _volume_factors(x, vol_c, present, pairs, weight, normal, kappa, spacing, cal)
+    return np.where(present, factor * weight, 0.0), kappa
+
+
+def _volume_factors(x, vol, present, pairs, weight, normal, kappa, spacing, cal):
+    """Per particle, the factor that makes its body's areas satisfy the divergence theorem (step 3)."""
+    n, dim = x.shape
+    bnd = pairs.boundaries
+    periodic = {a for a, _, _ in bnd.periodic}
+    planes = {}
+    for a, pos in bnd.mirror:
+        planes.setdefault(a, []).append(pos)
+    axes = [a for a in range(dim) if a not in periodic and len(planes.get(a, ())) < 2]
+    flat = 1.0 / cal.jump
+    if not axes:
+        return np.full(n, flat)
+    keep = present[pairs.i] & present[pairs.j]
+    graph = coo_matrix((np.ones(int(keep.sum())), (pairs.i[keep], pairs.j[keep])), shape=(n, n)).tocsr()
+    count, body = connected_components(graph, directed=False)
+    volume = np.bincount(body, weights=vol, minlength=count)
+    lever = np.zeros(n)
+    for a in axes:
+        if a in planes:
+            origin = planes[a][0]
+        else:
+            centroid = np.bincount(body, weights=vol * x[:, a], minlength=count)
+            origin = np.divide(centroid, volume, out=np.zeros(count), where=volume > 0)[body]
+        lever += normal[:, a] * (x[:, a] - origin)
+    depth = (cal.band_depth_spacings - cal.depth_curvature_spacings2 * spacing * kappa) * spacing
+    lever += depth * np.sum(normal[:, axes] ** 2, axis=1)
+    moment = np.bincount(body, weights=weight * lever, minlength=count)
+    factor = np.divide(len(axes) * volume, moment, out=np.zeros(count), where=moment > 0)
+    usable = (factor > FACTOR_RANGE[0] * flat) & (factor < FACTOR_RANGE[1] * flat)
+    return np.where(usable, factor, flat)[body]
 
 
 def _curvature_signed(x, grad_c, vol, h, pairs, active):
@@ -94,35 +146,52 @@ def _curvature_signed(x, grad_c, vol, h, pairs, active):
     return np.where(band, -div, 0.0)
 
 
+def kernel_surface_constants(dim: int, cutoff_spacings: float = 3.1) -> tuple[float, float, float]:
+    """Flat band depth ``2 M1``, curvature coefficient ``delta`` and depth coefficient ``beta`` of the
+    continuum colour gradient of the kernel (lengths in spacings).
+
+    A continuum body bounded by a sphere (circle) of radius ``R``, ``kappa = (dim-1)/R``; a point
+    at depth ``z`` below it; ``phi`` the kernel-smoothed indicator.  To first order in ``1/R``
+    (the sphere bends away from the tangent plane by ``rho^2 / 2R``), with the half-space moments
+    ``M_k = integral_{z>0} z^k W d^dim s`` and ``N = integral_{z>0} rho^2 W d^dim s``:
+    ``integral_body |grad phi| = A (1/2 - delta kappa/2)`` with ``delta = M1``, and the weights' mean
+    depth is ``2 M1 - beta kappa`` with ``beta = 2 M2 - N/(dim-1) - 2 M1^2``.  Every moment is a radial
+    moment ``integral_0^2h W(s) s^k ds`` times a beta-function angle integral, evaluated exactly
+    (Gauss-Legendre on the kernel's polynomial pieces).
+    """
+    h = smoothing_length(1.0, cutoff_spacings)
+    nodes, weights = np.polynomial.legendre.leggauss(8)
+
+    def radial(k):
+        total = 0.0
+        for lo, hi in ((0.0, h), (h, 2.0 * h)):
+            s = 0.5 * (hi - lo) * nodes + 0.5 * (hi + lo)
+            total += 0.5 * (hi - lo) * np.sum(weights * cubic_spline(s, h, dim) * s**k)
+        return total
+
+    if dim == 2:  # angles over the half plane: int cos = 2, int cos^2 = int sin^2 = pi/2
+        m1, m2, nn = 2.0 * radial(2), 0.5 * np.pi * radial(3), 0.5 * np.pi * radial(3)
+    elif dim == 3:  # over the half space: 2 pi int cos sin = pi, 2 pi int cos^2 sin = 2 pi/3, 2 pi int sin^3 = 4 pi/3
+        m1, m2, nn = np.pi * radial(3), 2.0 * np.pi / 3.0 * radial(4), 4.0 * np.pi / 3.0 * radial(4)
+    else:
+        raise ValueError(f"curved surfaces need dim 2 or 3, got {dim}")
+    beta = 2.0 * m2 - nn / (dim - 1) - 2.0 * m1 * m1
+    return float(2.0 * m1), float(m1), float(beta)
+
+
 @lru_cache(maxsize=None)
 def surface_calibration(dim: int, cutoff_spacings: float = 3.1) -> SurfaceCalibration:
-    """Measure ``[c]_eff`` on a flat lattice surface and ``delta`` on a disc (2-D) or sphere (3-D) of radius 16.
-
-    Lengths in units of the spacing; the result holds for any spacing.
-    """
+    """The constants of :func:`surface_areas`: ``[c]_eff`` and ``b0`` on a flat lattice surface,
+    ``delta`` and ``beta`` from the continuum kernel (:func:`kernel_surface_constants`)."""
+    jump, depth = _flat_jump(dim, cutoff_spacings)
     if dim == 1:
-        jump, depth = _flat_jump(1, cutoff_spacings)
-        return SurfaceCalibration(jump=jump, delta_spacings=0.0, band_depth_spacings=depth)
-    jump, band_depth = _flat_jump(dim, cutoff_spacings)
-    h = smoothing_length(1.0, cutoff_spacings)
-    radius = 16.0
-    x = ball(radius, 1.0, dim, sector=True)
-    bnd = Boundaries(mirror=tuple((a, 0.0) for a in range(dim)))
-    n_full = len(x) * 2**dim
-    r_eq = np.sqrt(n_full / np.pi) if dim == 2 else (3.0 * n_full / (4.0 * np.pi)) ** (1.0 / 3.0)
-    area = (2.0 * np.pi * r_eq if dim == 2 else 4.0 * np.pi * r_eq**2) / 2**dim
-    vol = np.ones(len(x))
-    cond = np.ones(len(x), bool)
-    pairs = build_pairs(x, h, bnd)
-    grad_c = colour_gradient(vol, vol, pairs)
-    gn = np.linalg.norm(grad_c, axis=1)
-    kappa = _curvature_signed(x, grad_c, vol, h, pairs, cond)
-    delta = (area * jump - gn.sum()) / (gn * kappa).sum()
-    return SurfaceCalibration(jump=jump, delta_spacings=float(delta), band_depth_spacings=band_depth)
+        return SurfaceCalibration(jump, depth, 0.0, 0.0)
+    _, delta, beta = kernel_surface_constants(dim, cutoff_spacings)
+    return SurfaceCalibration(jump, depth, delta, beta)
 
 
 def _flat_jump(dim, cutoff_spacings):
-    """Area density per unit flat area, and mean depth (spacings) of the weights below the surface."""
+    """Raw area per unit flat area, and mean depth (spacings) of the weights below the surface."""
     h = smoothing_length(1.0, cutoff_spacings)
     width, depth = 4.0, 4.0 * h + 2.0
     lower = [0.0] * dim
@@ -150,8 +219,6 @@ def moved_surface_area(area, kappa, vol0, fill, pairs: PairList, spacing: float,
     is measured at the particles, a mean band depth ``b`` below the surface; the surface's own is
     ``kappa_s = kappa / (1 + kappa b / (dim - 1))``.
     """
-    from ..kernels import _w
-
     dim = pairs.dim
     if dim > 1:
         b = surface_calibration(dim, float(cutoff_spacings)).band_depth_spacings * spacing

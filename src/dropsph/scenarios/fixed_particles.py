@@ -153,10 +153,11 @@ class Droplet(FixedParticles):
         octant = geo.symmetry == "octant"
         x = ball(geo.radius_m, spacing, 3, sector=octant)
         k = 8 if octant else 1
-        # particle volumes sum to the sphere's volume, so the equivalent radius starts at R0
-        vol = 4.0 / 3.0 * np.pi * geo.radius_m**3 / (k * len(x))
-        parts = Particles.from_arrays(x, Phase.LIQUID, spacing, case.initial.temperature_K, liq.density,
-                                      mass=liq.density * vol)
+        # the lattice is stretched so that its cells fill the sphere's volume exactly: each
+        # particle's volume is its spacing cubed and the equivalent radius starts at R0
+        stretch = (4.0 / 3.0 * np.pi * geo.radius_m**3 / (k * len(x))) ** (1.0 / 3.0) / spacing
+        parts = Particles.from_arrays(x * stretch, Phase.LIQUID, spacing * stretch, case.initial.temperature_K,
+                                      liq.density)
         bnd = Boundaries(mirror=((0, 0.0), (1, 0.0), (2, 0.0))) if octant else Boundaries()
         return Simulation(parts, models(case), bnd, multiplicity=k, geometry="droplet")
 
