@@ -6,8 +6,10 @@ import numpy as np
 import pytest
 
 from dropsph.calibrate import flat_surface_tension
+from dropsph.kernels import smoothing_length
 from dropsph.lattice import ball
-from dropsph.morphology import pore_structure, solid_clusters, surface_solid_fraction
+from dropsph.morphology import detached_particles, pore_structure, solid_clusters, surface_solid_fraction
+from dropsph.neighbours import build_pairs
 from dropsph.particles import Phase
 from dropsph.scenarios.suspension import first_period_end
 
@@ -212,3 +214,19 @@ def test_kirkwood_buff_kinetic_and_virial_terms_enter_with_one_sign():
     close = np.array([[0.5 * L, 1e-3], [0.5 * L, 1e-3 + 0.5 * l0]])  # closer than l0 along y: repelled
     pairs = build_pairs(close, smoothing_length(l0), Boundaries(periodic=((0, 0.0, L),)))
     assert _slab_tension(close, np.zeros_like(close), pairs, l0, 3.1 * l0, 1.0, rho, L) > 0
+
+
+def test_detached_particles_are_those_outside_the_largest_body():
+    l0 = 1e-4
+    drop = ball(10 * l0, l0, 2)
+    flung = np.array([[30 * l0, 0.0], [0.0, -40 * l0], [0.0, -40 * l0 - l0]])  # one alone, one pair
+    near = np.array([[10.5 * l0 + 2.0 * l0, 0.0]])  # 2 l0 off the outline: within the support, attached
+    x = np.vstack([drop, flung, near])
+    pairs = build_pairs(x, smoothing_length(l0))
+    cond = np.ones(len(x), bool)
+    assert detached_particles(pairs, cond) == 3
+    assert detached_particles(build_pairs(drop, smoothing_length(l0)), np.ones(len(drop), bool)) == 0
+    # particles that are not condensed (evaporated, gas) do not count and do not join bodies
+    cond[-4] = False
+    assert detached_particles(pairs, cond) == 2
+    assert detached_particles(pairs, np.zeros(len(x), bool)) == 0

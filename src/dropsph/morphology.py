@@ -16,6 +16,9 @@ The paper judges its suspension runs (Figures 2 and 3) by eye: solids "stay wett
   is the pore share of the envelope; the pore-size distribution is the granulometry of the pore
   space (volume share reachable by a disc of diameter ``d``: the morphological opening, computed
   from distance maps; Münch & Holzer 2008), its volume-weighted mean the mean pore size.
+* **Detached particles** (:func:`detached_particles`): condensed particles outside the droplet's
+  largest body (bodies: chains of neighbours within the kernel support).  A liquid or solid
+  particle flung out of the droplet counts; in a sound run it is 0.
 
 All lengths in m.  2-D (areas per unit depth) and 3-D.
 """
@@ -30,6 +33,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
+from .neighbours import PairList
 from .particles import Phase
 
 
@@ -144,3 +148,16 @@ def pore_structure(x: np.ndarray, phase: np.ndarray, spacing: float, voxels_per_
     diameters = (2.0 * np.arange(len(share)) + 1.0) * voxel  # class midpoints
     mean = float(np.sum(share * diameters) / max(np.sum(share), 1e-300))
     return PoreStructure(float(n_pore / n_env), mean, diameters, share, n_env * cell, voxel)
+
+
+def detached_particles(pairs: PairList, condensed: np.ndarray) -> int:
+    """Number of ``condensed`` (N,) particles that are not in the largest connected body
+    (:func:`dropsph.physics.surface.connected_bodies` of the neighbour ``pairs``); 0 for none."""
+    from .physics.surface import connected_bodies
+
+    condensed = np.asarray(condensed, bool)
+    if not np.any(condensed):
+        return 0
+    _, label = connected_bodies(pairs, condensed)
+    sizes = np.bincount(label[condensed])
+    return int(np.count_nonzero(condensed) - sizes.max())

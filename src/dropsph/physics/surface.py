@@ -105,9 +105,7 @@ def _volume_factors(x, vol, present, pairs, weight, normal, kappa, spacing, cal)
     flat = 1.0 / cal.jump
     if not axes:
         return np.full(n, flat)
-    keep = present[pairs.i] & present[pairs.j]
-    graph = coo_matrix((np.ones(int(keep.sum())), (pairs.i[keep], pairs.j[keep])), shape=(n, n)).tocsr()
-    count, body = connected_components(graph, directed=False)
+    count, body = connected_bodies(pairs, present)
     volume = np.bincount(body, weights=vol, minlength=count)
     lever = np.zeros(n)
     for a in axes:
@@ -123,6 +121,17 @@ def _volume_factors(x, vol, present, pairs, weight, normal, kappa, spacing, cal)
     factor = np.divide(len(axes) * volume, moment, out=np.zeros(count), where=moment > 0)
     usable = (factor > FACTOR_RANGE[0] * flat) & (factor < FACTOR_RANGE[1] * flat)
     return np.where(usable, factor, flat)[body]
+
+
+def connected_bodies(pairs: PairList, present) -> tuple[int, np.ndarray]:
+    """The connected bodies of the ``present`` particles: two belong to one body when a chain of
+    neighbour pairs (within the kernel support, mirror and periodic images included) joins
+    them.  Returns the number of groups and each particle's label (N,); a particle that is not
+    present is a group of its own."""
+    n = pairs.n
+    keep = present[pairs.i] & present[pairs.j]
+    graph = coo_matrix((np.ones(int(keep.sum())), (pairs.i[keep], pairs.j[keep])), shape=(n, n)).tocsr()
+    return connected_components(graph, directed=False)
 
 
 def _curvature_signed(x, grad_c, vol, h, pairs, active):

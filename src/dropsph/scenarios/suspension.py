@@ -13,10 +13,12 @@ History rows (``history.csv``) of a suspension run, one per output time:
 ``normalised_drying_rate`` (that rate over the rate of a pure liquid disc of the droplet's
 current condensed area, ``m'' 2 pi R_eq``: 1 in the first drying period, falling when solids
 cover the surface), ``surface_solid_fraction``, ``solid_cluster_count``, ``mean_cluster_size``,
-``largest_cluster``, ``porosity``, ``mean_pore_size_m``, ``liquid_particles``, ``steps``.
+``largest_cluster``, ``porosity``, ``mean_pore_size_m``, ``liquid_particles``,
+``detached_particles`` (condensed particles outside the droplet's largest body), ``steps``.
 
 The summary adds ``first_period_end_s``: the first output time at which the normalised drying
-rate falls below ``morphology.first_period_threshold`` (NaN while it has not).
+rate falls below ``morphology.first_period_threshold`` (NaN while it has not), and
+``detached_particles_max``, the largest ``detached_particles`` of any row.
 """
 
 from __future__ import annotations
@@ -27,7 +29,7 @@ from ..config import Case
 from ..isph import FlowModels, FlowSolver
 from ..lattice import ball
 from ..loop import grown_box
-from ..morphology import pore_structure, solid_clusters, surface_solid_fraction
+from ..morphology import detached_particles, pore_structure, solid_clusters, surface_solid_fraction
 from ..particles import Particles, Phase
 from ..physics.evaporation import ScaledEvaporation, scaled_flux
 from ..physics.pairwise import strength_table
@@ -152,7 +154,8 @@ class SuspensionJob(CaseJob):
             "solid_cluster_count": int(sizes.size), "mean_cluster_size": float(sizes.mean()) if sizes.size else float("nan"),
             "largest_cluster": int(sizes[0]) if sizes.size else 0,
             "porosity": pores.porosity, "mean_pore_size_m": pores.mean_pore_size_m,
-            "liquid_particles": int(np.count_nonzero(p.liquid)), "steps": s.steps,
+            "liquid_particles": int(np.count_nonzero(p.liquid)),
+            "detached_particles": detached_particles(s.pairs(), cond), "steps": s.steps,
         }
 
     def fields(self) -> dict:
@@ -183,6 +186,7 @@ class SuspensionJob(CaseJob):
             "largest_cluster": int(sizes[0]) if sizes.size else 0,
             "surface_solid_fraction": last["surface_solid_fraction"],
             "first_period_end_s": first_period_end(t, [r["normalised_drying_rate"] for r in rows], mo.first_period_threshold),
+            "detached_particles_max": max(int(r.get("detached_particles", 0)) for r in rows),
             "solid_bodies": int(p.body.max()) + 1 if p.body.size and p.body.max() >= 0 else 0,
             "solid_area_fraction": float(np.count_nonzero(p.phase == Phase.SOLID) / p.n),
             "cluster_sizes": [int(v) for v in sizes],
