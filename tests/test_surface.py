@@ -177,3 +177,17 @@ def test_droplet_area_at_start(ppr):
     r0 = case.geometry.radius_m
     assert sim.equivalent_radius() == pytest.approx(r0, rel=1e-12)
     assert sim.surface_area() / (4 * np.pi * r0**2) - 1 == pytest.approx(0, abs=TOL)
+
+
+@pytest.mark.parametrize("radius", [10, 20])
+def test_disordered_particles_have_area_only_at_their_surface(radius):
+    # moving particles are not on a lattice: the colour gradient of a particle with a full support
+    # is then the noise of the disorder (with it counted, +8 % at R = 10 and +23 % at R = 20 for
+    # 0.05 l0 of jitter); only particles with a free-surface particle in their support get area
+    rng = np.random.default_rng(radius)
+    x0 = ball(radius * L0, L0, 2)
+    x = x0 + 0.05 * L0 * rng.standard_normal(x0.shape)
+    a = areas(x)
+    assert a.sum() / sphere_area(equivalent_radius(len(x), 2), 2) - 1 == pytest.approx(0, abs=0.04)
+    deep = np.linalg.norm(x0, axis=1) < (radius - 5) * L0  # 5 spacings in: beyond any support
+    assert np.all(a[deep] == 0.0)

@@ -13,7 +13,9 @@ meets the surface.  dropsph makes it the area in three steps:
 
 1. **Projection.**  The area element is the component of ``a_i`` along the kernel-smoothed
    normal ``nbar_i`` (``sum_j a_j W_ij`` with the self term, normalised), ``w_i = max(a_i . nbar_i, 0)``:
-   the lattice's staircase tilts the raw ``a_i``; the smoothed normal does not follow it.
+   the lattice's staircase tilts the raw ``a_i``; the smoothed normal does not follow it.  Only
+   particles with a free-surface particle in their kernel support get a weight: beyond them the
+   support is full, and the colour gradient of disordered (moving) particles is only noise.
 2. **Curvature.**  ``w_i (1 + delta kappa_i)`` with the total curvature ``kappa_i = -div n`` on the
    surface band.  ``delta`` is derived, not fitted: for a continuum body bounded by a sphere or
    circle of curvature ``kappa``, the colour gradient integrated over the body is
@@ -47,8 +49,10 @@ from ..kernels import _w, cubic_spline, smoothing_length
 from ..lattice import box
 from ..neighbours import Boundaries, PairList, build_pairs
 from ..operators import _correction_matrices, colour_gradient, kernel_sum
+from .projection import divergence_of_position
 
 BAND_THRESHOLD = 0.1  # |grad c| * h above which a particle belongs to the surface band
+FREE_SURFACE = 0.75  # free-surface threshold of div r, as a fraction of dim (the flow's default)
 FACTOR_RANGE = (0.5, 2.0)  # volume factor relative to the flat lattice's beyond which it is not used
 
 
@@ -89,6 +93,7 @@ def surface_areas(x, vol, present, pairs: PairList, spacing: float, cutoff_spaci
     normal = smooth / np.maximum(np.linalg.norm(smooth, axis=1), 1e-300)[:, None]
     weight = np.maximum(np.einsum("na,na->n", raw, normal), 0.0)
     weight *= np.maximum(1.0 + cal.curvature_spacings * spacing * kappa, 0.0)
+    weight *= _near_free_surface(vol_c, present, pairs)
     factor = _volume_factors(x, vol_c, present, pairs, weight, normal, kappa, spacing, cal)
     return np.where(present, factor * weight, 0.0), kappa
 
@@ -121,6 +126,17 @@ def _volume_factors(x, vol, present, pairs, weight, normal, kappa, spacing, cal)
     factor = np.divide(len(axes) * volume, moment, out=np.zeros(count), where=moment > 0)
     usable = (factor > FACTOR_RANGE[0] * flat) & (factor < FACTOR_RANGE[1] * flat)
     return np.where(usable, factor, flat)[body]
+
+
+def _near_free_surface(vol, present, pairs: PairList) -> np.ndarray:
+    """The ``present`` particles whose kernel support holds a free-surface particle (``div r <
+    FREE_SURFACE * dim``, Lee et al. 2008, as in the flow's projection), or that are one (N,) bool.
+    Beyond them the support is full and the colour gradient is only the noise of the particles'
+    disorder."""
+    free = present & (divergence_of_position(vol, pairs) < FREE_SURFACE * pairs.dim)
+    near = free.copy()
+    np.logical_or.at(near, pairs.i, free[pairs.j])
+    return near & present
 
 
 def connected_bodies(pairs: PairList, present) -> tuple[int, np.ndarray]:
