@@ -138,7 +138,7 @@ class Numerics(_Section):
     explicit_safety: float = Field(0.1, gt=0, le=0.5, description="safety factor of the explicit conduction limit")
     max_mass_change: float = Field(0.05, gt=0, le=0.5, description="largest mass fraction a particle loses per step")
     dt_fixed_s: float = Field(0.0, ge=0, description="fixed time step in place of the solver's stability limits, s (0: adaptive); above those limits a run is unstable and stops with a numerical failure")
-    dt_min_s: float = Field(1e-9, gt=0, description="a step shorter than this (not cut short by an output time) stops the run as a time-step collapse, s")
+    dt_min_s: float = Field(1e-9, gt=0, description="a step limit shorter than this (not imposed by an output time) stops the run as a time-step collapse, s")
 
 
 class Reference(_Section):
