@@ -33,7 +33,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
-from .neighbours import PairList
+from .neighbours import PairList, connected_groups
 from .particles import Phase
 
 
@@ -152,12 +152,10 @@ def pore_structure(x: np.ndarray, phase: np.ndarray, spacing: float, voxels_per_
 
 def detached_particles(pairs: PairList, condensed: np.ndarray) -> int:
     """Number of ``condensed`` (N,) particles that are not in the largest connected body
-    (:func:`dropsph.physics.surface.connected_bodies` of the neighbour ``pairs``); 0 for none."""
-    from .physics.surface import connected_bodies
-
+    (:func:`dropsph.neighbours.connected_groups` of the neighbour ``pairs``); 0 for none."""
     condensed = np.asarray(condensed, bool)
     if not np.any(condensed):
         return 0
-    _, label = connected_bodies(pairs, condensed)
+    _, label = connected_groups(pairs, condensed)
     sizes = np.bincount(label[condensed])
     return int(np.count_nonzero(condensed) - sizes.max())

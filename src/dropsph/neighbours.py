@@ -17,6 +17,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from numba import njit, prange
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
 
 from .kernels import _dwdr, _w
 
@@ -263,3 +265,14 @@ def build_pairs(x: np.ndarray, h: float, boundaries: Boundaries = Boundaries(), 
     _pair_geometry(x, g.x, indptr, jext, float(h), dim, xij, r, w, dwdr)
     return PairList(indptr=indptr, j=g.source[jext], jext=jext, sign=g.sign[jext], xij=xij, r=r, w=w, dwdr=dwdr, h=float(h), dim=dim,
                     boundaries=boundaries)
+
+
+def connected_groups(pairs: PairList, present: np.ndarray) -> tuple[int, np.ndarray]:
+    """The connected groups of the ``present`` (N,) particles: two are in one group when a chain of
+    neighbour pairs (within the kernel support, mirror and periodic images included) joins them.
+    Returns the number of groups and each particle's label (N,); a particle that is not present
+    is a group of its own (scipy.sparse.csgraph)."""
+    n = pairs.n
+    keep = present[pairs.i] & present[pairs.j]
+    graph = coo_matrix((np.ones(int(keep.sum())), (pairs.i[keep], pairs.j[keep])), shape=(n, n)).tocsr()
+    return connected_components(graph, directed=False)

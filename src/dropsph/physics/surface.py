@@ -42,12 +42,10 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
 
 from ..kernels import _w, cubic_spline, smoothing_length
 from ..lattice import box
-from ..neighbours import Boundaries, PairList, build_pairs
+from ..neighbours import Boundaries, PairList, build_pairs, connected_groups
 from ..operators import _correction_matrices, colour_gradient, kernel_sum
 from .projection import divergence_of_position
 
@@ -110,7 +108,7 @@ def _volume_factors(x, vol, present, pairs, weight, normal, kappa, spacing, cal)
     flat = 1.0 / cal.jump
     if not axes:
         return np.full(n, flat)
-    count, body = connected_bodies(pairs, present)
+    count, body = connected_groups(pairs, present)
     volume = np.bincount(body, weights=vol, minlength=count)
     lever = np.zeros(n)
     for a in axes:
@@ -137,17 +135,6 @@ def _near_free_surface(vol, present, pairs: PairList) -> np.ndarray:
     near = free.copy()
     np.logical_or.at(near, pairs.i, free[pairs.j])
     return near & present
-
-
-def connected_bodies(pairs: PairList, present) -> tuple[int, np.ndarray]:
-    """The connected bodies of the ``present`` particles: two belong to one body when a chain of
-    neighbour pairs (within the kernel support, mirror and periodic images included) joins
-    them.  Returns the number of groups and each particle's label (N,); a particle that is not
-    present is a group of its own."""
-    n = pairs.n
-    keep = present[pairs.i] & present[pairs.j]
-    graph = coo_matrix((np.ones(int(keep.sum())), (pairs.i[keep], pairs.j[keep])), shape=(n, n)).tocsr()
-    return connected_components(graph, directed=False)
 
 
 def _curvature_signed(x, grad_c, vol, h, pairs, active):
