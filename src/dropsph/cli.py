@@ -83,8 +83,19 @@ def _cmd_validate(args) -> int:
         print(f"figure: {record['figure']}")
         print(f"record: {Path(args.out) / 'validation.json'}")
         return 0 if record["passed"] else 1
+    if args.which == "capillarity":
+        if args.set or args.resolutions:
+            raise CaseError("validate capillarity: --set and --resolutions do not apply (its drops are fixed)")
+        from .capillarity_validation import validate_capillarity
+
+        args.out = args.out or "results/validate-capillarity"
+        record = validate_capillarity(args.out)
+        for c in record["checks"]:
+            print(f"{'PASS' if c['passed'] else 'FAIL'}  {c['name']:75s} measured {c['measured']:.4g}  limit {c['limit']:g}")
+        print(f"record: {Path(args.out) / 'validation.json'}")
+        return 0 if record["passed"] else 1
     if args.which != "fig1":
-        raise CaseError(f"unknown validation '{args.which}' (available: fig1, suspension)")
+        raise CaseError(f"unknown validation '{args.which}' (available: fig1, suspension, capillarity)")
     res = [within("--resolutions", r, 3.0 - 1e-12, 80.0, "particles per radius")
            for r in floats(args.resolutions, "--resolutions")] or None
     args.out = args.out or "results/validate-fig1"
@@ -124,8 +135,9 @@ def main(argv=None) -> int:
     p.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler address (default: a LocalCluster here)")
     p.add_argument("--workers", type=int, default=2, help="worker processes of the LocalCluster (default 2)")
     p.set_defaults(func=_cmd_sweep)
-    p = sub.add_parser("validate", help="validate SPH against the 1-D model (fig1) or the paper's suspension claims (suspension)")
-    p.add_argument("which", help="fig1 or suspension")
+    p = sub.add_parser("validate", help="validate SPH against the 1-D model (fig1), the paper's suspension claims (suspension) "
+                                        "or capillary theory (capillarity)")
+    p.add_argument("which", help="fig1, suspension or capillarity")
     p.add_argument("--out", help="output folder (default results/validate-<which>)")
     p.add_argument("--resolutions", help="comma-separated extra SPH resolutions in particles per radius, e.g. 8,10,14")
     p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a key in every case of the validation")

@@ -4,7 +4,8 @@ One step of :meth:`FlowSolver.step`, in this fixed order (Shao & Lo 2003; Koshiz
 
 1. neighbours at ``x^n``; accelerations ``a``: viscosity (eq 20), body force, pair forces (eq 22);
 2. predictor ``v* = v^n + dt a``, ``x* = x^n + dt v*``;
-3. neighbours at ``x*``; free surface from ``div r``; PPE (projection source, ``p = 0`` on the
+3. neighbours at ``x*``; free surface from ``div r``; with a surface tension, the balanced
+   continuum surface force at ``x*`` is added to ``v*`` (:mod:`dropsph.physics.capillarity`); PPE (projection source, ``p = 0`` on the
    free surface; by default the exact discrete projection ``D G p = -D v*/dt``) solved by
    AMG-preconditioned CG;
 4. corrector ``v^{n+1} = v* - dt grad p / rho`` (eq 19), ``x^{n+1} = x^n + dt (v^n + v^{n+1})/2``,
@@ -31,6 +32,7 @@ from .kernels import smoothing_length
 from .neighbours import Boundaries, build_pairs
 from .operators import density_summation
 from .particles import Particles, Phase
+from .physics.capillarity import capillary_time_step, csf_acceleration, surface_curvature
 from .physics.pairwise import cohesion_acceleration
 from .physics.evaporation import remove_mass
 from .physics.momentum import pressure_acceleration, viscous_acceleration
@@ -49,7 +51,8 @@ class FlowModels:
     divergence-free to solver tolerance) or ``"shao-lo"`` (Shao & Lo's approximate Laplacian);
     ``shifting``: coefficient ``A`` of Lind et al.'s particle shifting (0: off; about 2 in long runs);
     ``evaporation``: e.g. :class:`~dropsph.physics.evaporation.ScaledEvaporation`, applied after the
-    corrector (None: no drying)."""
+    corrector (None: no drying); ``surface_tension`` N/m of the liquid's free surface as a
+    balanced continuum surface force (:mod:`dropsph.physics.capillarity`; 0: none)."""
 
     density: float = 998.0
     viscosity: float = 1e-3
@@ -62,6 +65,7 @@ class FlowModels:
     ppe: str = "exact"
     shifting: float = 0.0
     evaporation: object = None
+    surface_tension: float = 0.0
     solver: PressureSolver = field(default_factory=PressureSolver)
 
     def __post_init__(self):
@@ -73,6 +77,8 @@ class FlowModels:
             raise ValueError(f"FlowModels.ppe: must be 'exact' or 'shao-lo', got {self.ppe!r}")
         if not 2.0 <= self.cutoff_spacings <= 5.0:
             raise ValueError(f"FlowModels.cutoff_spacings: must be 2-5, got {self.cutoff_spacings}")
+        if not (self.surface_tension >= 0 and np.isfinite(self.surface_tension)):
+            raise ValueError(f"FlowModels.surface_tension: must be a finite value >= 0 N/m, got {self.surface_tension}")
         if not (0 <= self.relax <= 1 and self.shifting >= 0 and self.tol > 0):
             raise ValueError("FlowModels: relax must be 0-1, shifting >= 0 and tol > 0")
 
@@ -142,6 +148,11 @@ class FlowSolver:
         pairs_s = build_pairs(x_star, self.h, self.boundaries, active=active)
         vol = self.flow_mass / p.rho
         free = free_surface(vol, pairs_s, m.free_surface_threshold) | ~active
+        kappa = None
+        if m.surface_tension > 0:
+            kappa = surface_curvature(x_star, np.where(active, vol, 0.0), free & active, pairs_s)
+            a_s = csf_acceleration(m.surface_tension, kappa, free, self.flow_mass, p.rho, pairs_s)
+            v_star = v_star + dt * np.where(moving[:, None], a_s, 0.0)
         div_star = divergence(v_star, vol, pairs_s)
         rhs = div_star / dt
         if m.relax > 0:
@@ -172,14 +183,16 @@ class FlowSolver:
         if m.evaporation is not None:
             p.x = x_new
             m.evaporation.evaporated += remove_mass(p, m.evaporation.loss(p, self.pairs_at(x_new, active), dt))
-        self.last = {"div_predictor": div_star, "free": free, "pairs": pairs_s, "v_star": v_star, "x_star": x_star}
+        self.last = {"div_predictor": div_star, "free": free, "pairs": pairs_s, "v_star": v_star, "x_star": x_star,
+                     "kappa": kappa}
         p.x, p.v, self.pressure = x_new, v_new, pres
         self.t += dt
         self.steps += 1
 
     def stable_dt(self, cfl: float = 0.25, visc: float = 0.125, force: float = 0.25) -> float:
-        """Time-step limits [s]: CFL ``cfl h / |v|max``, viscous ``visc h^2 / nu`` and force
-        ``force sqrt(h / |a|max)`` (Monaghan 1992), with the accelerations of the current state."""
+        """Time-step limits [s]: CFL ``cfl h / |v|max``, viscous ``visc h^2 / nu``, force
+        ``force sqrt(h / |a|max)`` (Monaghan 1992), with the accelerations of the current state, and
+        with a surface tension the capillary limit ``0.25 sqrt(rho h^3 / (2 pi sigma))`` (Brackbill et al. 1992)."""
         p, m = self.p, self.models
         dt = np.inf
         vmax = float(np.max(np.linalg.norm(p.v, axis=1))) if p.n else 0.0
@@ -188,6 +201,7 @@ class FlowSolver:
         nu = m.viscosity / m.density
         if nu > 0:
             dt = min(dt, visc * self.h * self.h / nu)
+        dt = min(dt, capillary_time_step(m.density, self.h, m.surface_tension))
         active = self.active()
         if np.any(active):
             a = self.accelerations(self.pairs_at(p.x, active))

@@ -85,15 +85,22 @@ def surface_areas(x, vol, present, pairs: PairList, spacing: float, cutoff_spaci
     kappa = _curvature_signed(x, grad_c, vol_c, pairs.h, pairs, present)
     if dim == 1:
         return np.where(present, np.linalg.norm(raw, axis=1) / cal.jump, 0.0), kappa
-    smooth = raw * _w(0.0, pairs.h, dim)
-    for a in range(dim):
-        smooth[:, a] += np.bincount(pairs.i, weights=raw[pairs.j, a] * pairs.sign[:, a] * pairs.w, minlength=n)
-    normal = smooth / np.maximum(np.linalg.norm(smooth, axis=1), 1e-300)[:, None]
+    normal = smoothed_normals(raw, pairs)
     weight = np.maximum(np.einsum("na,na->n", raw, normal), 0.0)
     weight *= np.maximum(1.0 + cal.curvature_spacings * spacing * kappa, 0.0)
     weight *= _near_free_surface(vol_c, present, pairs)
     factor = _volume_factors(x, vol_c, present, pairs, weight, normal, kappa, spacing, cal)
     return np.where(present, factor * weight, 0.0), kappa
+
+
+def smoothed_normals(raw: np.ndarray, pairs: PairList) -> np.ndarray:
+    """Unit vectors (N, dim) of the kernel-smoothed ``raw`` vectors ``sum_j raw_j W_ij`` (self term
+    included; mirror ghosts flip their components); zero rows stay zero."""
+    n, dim = raw.shape
+    smooth = raw * _w(0.0, pairs.h, dim)
+    for a in range(dim):
+        smooth[:, a] += np.bincount(pairs.i, weights=raw[pairs.j, a] * pairs.sign[:, a] * pairs.w, minlength=n)
+    return smooth / np.maximum(np.linalg.norm(smooth, axis=1), 1e-300)[:, None]
 
 
 def _volume_factors(x, vol, present, pairs, weight, normal, kappa, spacing, cal):

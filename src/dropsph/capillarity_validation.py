@@ -1,0 +1,210 @@
+"""``dropsph validate capillarity``: the surface tension model against capillary theory.
+
+Liquid drops without gravity or drying, built through :class:`~dropsph.isph.FlowSolver` with
+``surface_tension`` (balanced continuum surface force, :mod:`dropsph.physics.capillarity`):
+
+* **Laplace pressure.**  A disc (sphere) of ``R`` spacings relaxes from the square (cubic)
+  lattice; its interior pressure is then ``sigma kappa`` with ``kappa = 1/R`` (``2/R``), ``R``
+  the radius of the particles' volume.  Measured: the mean pressure of the particles within
+  ``R/2`` of the centre over the mean of the last quarter of the run.  Limits: 5 % in 2-D at
+  8, 16, 32 spacings, the error not growing with ``R``; 10 % in 3-D at 8 and 12.
+* **At rest, independent of the time step.**  The 2-D drop of 16 spacings at the capillary
+  time-step limit and at half of it: the rms particle speed at the end below 1 % of
+  ``sqrt(sigma / (rho R))`` at both, and the surface tension measured from the Laplace pressure
+  changing by less than 2 %.
+* **Oscillation.**  A 2-D drop of 16 spacings, relaxed as above, then given the velocity of its
+  mode-2 oscillation ``v = (U/R)(x, -y)`` (amplitude ``U / (R omega)`` 5 %, viscosity 1 mPa s): the period, from the zero crossings of
+  the aspect ``x``-extent minus ``y``-extent, against Rayleigh's ``omega^2 = 6 sigma / (rho R^3)``
+  (``n (n^2 - 1) sigma / (rho R^3)`` with ``n = 2`` in 2-D), within 5 %.
+* **Capillary time.**  A square patch becomes a disc: the time until its largest radial
+  distance is within 5 % of the disc radius, at ``sigma`` and at ``4 sigma``; at fixed viscosity
+  ratio (Ohnesorge number) the ratio of the two times is 2 within 10 %.
+
+Every drop is water-like (998 kg m^-3), spacing 0.25 mm, SI units throughout.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .isph import FlowModels, FlowSolver
+from .lattice import ball, box
+from .particles import Particles, Phase
+from .physics.capillarity import capillary_time_step, laplace_time
+from .run_folder import write_json
+
+SPACING = 0.25e-3  # m
+DENSITY = 998.0  # kg m^-3
+SIGMA = 0.072  # N/m, water at 298 K
+
+
+def liquid_drop(x: np.ndarray, sigma: float = SIGMA, viscosity: float = 0.05, spacing: float = SPACING,
+                density: float = DENSITY) -> FlowSolver:
+    """A free liquid body at positions ``x`` (N, dim) [m] with surface tension ``sigma`` N/m and
+    ``viscosity`` Pa s, no gravity, no drying."""
+    p = Particles.from_arrays(np.asarray(x, float), np.full(len(x), Phase.LIQUID, np.int8), spacing, 300.0, density)
+    return FlowSolver(p, FlowModels(density=density, viscosity=viscosity, surface_tension=sigma))
+
+
+def equivalent_radius(solver: FlowSolver) -> float:
+    """Radius [m] of the disc (sphere) with the particles' volume."""
+    p = solver.p
+    volume = float(np.sum(solver.flow_mass / p.rho))
+    dim = p.x.shape[1]
+    return math.sqrt(volume / math.pi) if dim == 2 else (3.0 * volume / (4.0 * math.pi)) ** (1.0 / 3.0)
+
+
+def advance(solver: FlowSolver, t_end: float, dt_max: float = math.inf, every=None) -> None:
+    """Steps of ``min(dt_max, stable_dt)`` up to ``t_end`` [s]; ``every(solver)`` after each step."""
+    while solver.t < t_end * (1.0 - 1e-12):
+        dt = min(dt_max, solver.stable_dt(), t_end - solver.t)
+        solver.step(dt)
+        if every is not None:
+            every(solver)
+
+
+def interior_pressure(solver: FlowSolver, radius: float) -> float:
+    """Mean pressure [Pa] of the particles within ``radius / 2`` of the body's centre."""
+    p = solver.p
+    r = np.linalg.norm(p.x - p.x.mean(axis=0), axis=1)
+    inner = r < 0.5 * radius
+    return float(np.mean(solver.pressure[inner]))
+
+
+def rest_drop(radius_spacings: float, dim: int, sigma: float = SIGMA, viscosity: float = 0.05, capillary_times: float = 2.0,
+              dt_fraction: float = 1.0) -> dict:
+    """Relax a drop from the lattice for ``capillary_times`` ``sqrt(rho R^3 / sigma)`` at
+    ``dt_fraction`` of the capillary time-step limit; its Laplace pressure and final rms speed."""
+    solver = liquid_drop(ball(radius_spacings * SPACING, SPACING, dim), sigma, viscosity)
+    radius = equivalent_radius(solver)
+    t_end = capillary_times * laplace_time(DENSITY, radius, sigma)
+    dt_max = dt_fraction * capillary_time_step(DENSITY, solver.h, sigma)
+    samples = []
+
+    def sample(s):
+        if s.t >= 0.75 * t_end:
+            samples.append(interior_pressure(s, radius))
+
+    wall = time.perf_counter()
+    advance(solver, t_end, dt_max, sample)
+    laplace = (dim - 1) * sigma / radius
+    speed = math.sqrt(float(np.mean(np.sum(solver.p.v**2, axis=1))))
+    return {"radius_spacings": radius / SPACING, "particles": solver.p.n, "steps": solver.steps,
+            "pressure_Pa": float(np.mean(samples)), "laplace_Pa": laplace,
+            "laplace_rel": abs(float(np.mean(samples)) / laplace - 1.0),
+            "sigma_measured_N_m": float(np.mean(samples)) * radius / (dim - 1),
+            "rms_speed_over_capillary": speed / math.sqrt(sigma / (DENSITY * radius)),
+            "wall_s": time.perf_counter() - wall}
+
+
+def aspect(x: np.ndarray) -> float:
+    """``x``-extent minus ``y``-extent [m] of the particles (second moments: ``2 (sqrt<x^2> - sqrt<y^2>)``)."""
+    c = x - x.mean(axis=0)
+    return float(2.0 * (math.sqrt(np.mean(c[:, 0] ** 2)) - math.sqrt(np.mean(c[:, 1] ** 2))))
+
+
+def oscillation_period(radius_spacings: float = 16.0, sigma: float = SIGMA, viscosity: float = 1e-3,
+                       amplitude: float = 0.05, periods: float = 1.6) -> dict:
+    """Period [s] of the mode-2 oscillation of a 2-D drop against Rayleigh's (module docstring)."""
+    solver = liquid_drop(ball(radius_spacings * SPACING, SPACING, 2), sigma, 0.05)
+    radius = equivalent_radius(solver)
+    advance(solver, 2.0 * laplace_time(DENSITY, radius, sigma))  # relaxed from the lattice first
+    solver.models.viscosity = viscosity
+    start = solver.t
+    omega = math.sqrt(6.0 * sigma / (DENSITY * radius**3))
+    theory = 2.0 * math.pi / omega
+    c = solver.p.x - solver.p.x.mean(axis=0)
+    speed = amplitude * radius * omega  # v = (U/R)(x, -y) with U = amplitude R omega
+    solver.p.v = speed / radius * np.column_stack([c[:, 0], -c[:, 1]])
+    rest = aspect(solver.p.x)
+    times, values = [0.0], [0.0]
+
+    def record(s):
+        times.append(s.t - start)
+        values.append(aspect(s.p.x) - rest)
+
+    wall = time.perf_counter()
+    advance(solver, start + periods * theory, every=record)
+    t, a = np.array(times), np.array(values)
+    crossings = []
+    for k in range(1, len(t)):
+        if t[k] > 0.25 * theory and (a[k - 1] > 0 >= a[k] or a[k - 1] < 0 <= a[k]):
+            crossings.append(t[k - 1] + (t[k] - t[k - 1]) * a[k - 1] / (a[k - 1] - a[k]))
+    # the motion starts at the rest aspect; crossings at T/2, T, 3T/2 are half a period apart
+    period = 2.0 * float(np.mean(np.diff(crossings))) if len(crossings) >= 2 else float("nan")
+    return {"period_s": period, "theory_s": theory, "period_rel": abs(period / theory - 1.0), "crossings_s": crossings,
+            "steps": solver.steps, "wall_s": time.perf_counter() - wall}
+
+
+def square_to_disc_time(side_spacings: float, sigma: float, viscosity: float, tolerance: float = 0.05) -> float:
+    """Time [s] until a square patch's largest radial distance is within ``tolerance`` of its disc radius."""
+    half = 0.5 * side_spacings * SPACING
+    solver = liquid_drop(box([-half, -half], [half, half], SPACING), sigma, viscosity)
+    radius = equivalent_radius(solver)
+    t_cap = laplace_time(DENSITY, radius, sigma)
+    done = []
+
+    def check(s):
+        if not done:
+            r = np.linalg.norm(s.p.x - s.p.x.mean(axis=0), axis=1).max() + 0.5 * SPACING
+            if r <= (1.0 + tolerance) * radius:
+                done.append(s.t)
+
+    while not done and solver.t < 20.0 * t_cap:
+        advance(solver, solver.t + 0.05 * t_cap, every=check)
+    return done[0] if done else float("nan")
+
+
+def _check(name, measured, limit, **extra):
+    return {"name": name, "measured": float(measured), "limit": float(limit), "passed": bool(measured <= limit), **extra}
+
+
+def capillarity_checks(quick: bool = False) -> tuple[list[dict], dict]:
+    """All checks of the module docstring; ``quick`` runs only the 2-D Laplace pressure at 8 spacings."""
+    checks, reported = [], {}
+    errors = []
+    for radius in ((8,) if quick else (8, 16, 32)):
+        r = rest_drop(radius, 2, viscosity=0.05 * math.sqrt(radius / 16.0))
+        reported[f"laplace 2-D R={radius}"] = r
+        errors.append(r["laplace_rel"])
+        checks.append(_check(f"Laplace pressure 2-D R={radius} spacings: |dp/(sigma/R) - 1|", r["laplace_rel"], 0.05))
+    if quick:
+        return checks, reported
+    checks.append(_check("Laplace pressure 2-D: error at R=32 over error at R=8", errors[-1] / max(errors[0], 1e-12), 1.0))
+    for radius in (8, 12):
+        r = rest_drop(radius, 3, viscosity=0.05 * math.sqrt(radius / 16.0))
+        reported[f"laplace 3-D R={radius}"] = r
+        checks.append(_check(f"Laplace pressure 3-D R={radius} spacings: |dp/(2 sigma/R) - 1|", r["laplace_rel"], 0.10))
+    full = reported["laplace 2-D R=16"]
+    half = rest_drop(16, 2, viscosity=0.05, dt_fraction=0.5)
+    reported["laplace 2-D R=16 half step"] = half
+    for label, r in (("capillary limit", full), ("half the limit", half)):
+        checks.append(_check(f"drop at rest, 2-D R=16, {label}: rms speed / sqrt(sigma/(rho R))",
+                             r["rms_speed_over_capillary"], 0.01))
+    change = abs(half["sigma_measured_N_m"] / full["sigma_measured_N_m"] - 1.0)
+    checks.append(_check("measured sigma: change when the time step is halved", change, 0.02))
+    osc = oscillation_period()
+    reported["oscillation 2-D R=16"] = osc
+    checks.append(_check("mode-2 oscillation period 2-D R=16: |T/T_Rayleigh - 1|", osc["period_rel"], 0.05))
+    # same Ohnesorge number at both surface tensions: mu scales with sqrt(sigma)
+    t1 = square_to_disc_time(20, SIGMA, 0.02)
+    t4 = square_to_disc_time(20, 4.0 * SIGMA, 0.04)
+    reported["square to disc"] = {"time_sigma_s": t1, "time_4sigma_s": t4}
+    checks.append(_check("square to disc: |t(sigma) / t(4 sigma) / 2 - 1|", abs(t1 / t4 / 2.0 - 1.0), 0.10))
+    return checks, reported
+
+
+def validate_capillarity(out: str | Path, quick: bool = False) -> dict:
+    """Run :func:`capillarity_checks` and write ``validation.json`` in ``out``; returns the record."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    record_path = out / "validation.json"
+    record_path.unlink(missing_ok=True)
+    checks, reported = capillarity_checks(quick)
+    record = {"checks": checks, "passed": all(c["passed"] for c in checks), "reported": reported}
+    write_json(record_path, record)
+    return record
