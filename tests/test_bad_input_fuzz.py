@@ -117,6 +117,8 @@ def _setup(kind: str, place: Path, finished: Path):
         "calibrate s nan": (("calibrate", "--s", "nan"), "--s"),
         "validate resolutions abc": (("validate", "fig1", "--resolutions", "abc", "--out", "v"), "--resolutions"),
         "validate resolutions nan": (("validate", "fig1", "--resolutions", "nan", "--out", "v"), "--resolutions"),
+        "validate capillarity set": (("validate", "capillarity", "--set", "flow.relax=0", "--out", "v"), "--set"),
+        "validate unknown": (("validate", "capilarity", "--out", "v"), "capillarity"),
     }
     return cli[kind]
 
@@ -128,7 +130,7 @@ KINDS = ["t_end inf", "t_end huge", "interval 1e-12", "interval 1e-9", "interval
          "sweep is a folder", "figure damaged history", "figure summary not an object", "compare summary not an object",
          "figure out is a folder", "figure renamed fields", "figure other version", "rve radius 0", "rve cell 10 m",
          "rve huge box", "calibrate spacing 0", "calibrate slab nan", "calibrate slab huge", "calibrate s nan",
-         "validate resolutions abc", "validate resolutions nan"]
+         "validate resolutions abc", "validate resolutions nan", "validate capillarity set", "validate unknown"]
 
 
 def _state(root: Path) -> dict:

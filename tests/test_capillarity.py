@@ -82,7 +82,7 @@ def test_uniform_curvature_is_balanced_exactly_by_the_projection(monkeypatch):
     x = ball(10 * SPACING, SPACING, 2) + 0.05 * SPACING * rng.standard_normal((len(ball(10 * SPACING, SPACING, 2)), 2))
     solver = liquid_drop(x, viscosity=1e-3)
     kappa = 1.0 / equivalent_radius(solver)
-    monkeypatch.setattr(isph, "surface_curvature", lambda x, vol, free, pairs: np.full(len(x), kappa))
+    monkeypatch.setattr(isph, "surface_curvature", lambda x, vol, free, pairs, **kw: np.full(len(x), kappa))
     solver.step(1e-5)
     free = solver.last["free"]
     assert np.allclose(solver.pressure[~free], SIGMA * kappa, rtol=1e-6)
@@ -117,3 +117,29 @@ def test_small_drop_relaxes_to_its_laplace_pressure():
     r = rest_drop(6, 2, capillary_times=2.0)
     assert r["laplace_rel"] < 0.05, r
     assert r["rms_speed_over_capillary"] < 0.02, r
+
+
+def test_surface_tension_with_solids_is_refused_until_contact_angles_exist():
+    from dropsph.particles import Particles, Phase
+    from dropsph.isph import FlowSolver
+
+    x = ball(6 * SPACING, SPACING, 2)
+    phase = np.where(np.linalg.norm(x, axis=1) < 2 * SPACING, Phase.SOLID, Phase.LIQUID).astype(np.int8)
+    p = Particles.from_arrays(x, phase, SPACING, 300.0, DENSITY, body=np.where(phase == Phase.SOLID, 0, -1))
+    with pytest.raises(ValueError, match="solids are not supported"):
+        FlowSolver(p, FlowModels(surface_tension=SIGMA))
+
+
+def test_surface_force_adds_no_net_force_to_a_body():
+    rng = np.random.default_rng(5)
+    x = ball(8 * SPACING, SPACING, 2)
+    x = x + 0.1 * SPACING * rng.standard_normal(x.shape)
+    solver = liquid_drop(x)
+    pairs = solver.pairs()
+    vol = solver.flow_mass / solver.p.rho
+    free = free_surface(vol, pairs)
+    kappa = surface_curvature(x, vol, free, pairs)
+    a = csf_acceleration(SIGMA, kappa, free, solver.flow_mass, solver.p.rho, pairs)
+    net = np.abs(np.sum(solver.flow_mass[:, None] * a, axis=0))
+    assert np.all(net <= 1e-12 * np.sum(solver.flow_mass[:, None] * np.abs(a), axis=0))
+    assert np.mean(np.sum(a[free] * (x[free] / np.linalg.norm(x[free], axis=1)[:, None]), axis=1)) < 0

@@ -4,9 +4,11 @@ Liquid drops without gravity or drying, built through :class:`~dropsph.isph.Flow
 ``surface_tension`` (balanced continuum surface force, :mod:`dropsph.physics.capillarity`):
 
 * **Laplace pressure.**  A disc (sphere) of ``R`` spacings relaxes from the square (cubic)
-  lattice; its interior pressure is then ``sigma kappa`` with ``kappa = 1/R`` (``2/R``), ``R``
-  the radius of the particles' volume.  Measured: the mean pressure of the particles within
-  ``R/2`` of the centre over the mean of the last quarter of the run.  Limits: 5 % in 2-D at
+  lattice for 3.6 capillary times ``t_c = sqrt(rho R^3 / sigma)``; its interior pressure is then
+  ``sigma kappa`` with ``kappa = 1/R`` (``2/R``), ``R`` the radius of the particles' volume.
+  Measured: the mean pressure of the particles within ``R/2`` of the centre, averaged over the
+  last period of the drop's mode-2 oscillation that the relaxation leaves (``2 pi t_c / sqrt 6``);
+  the sphere is one octant with three symmetry planes.  Limits: 5 % in 2-D at
   8, 16, 32 spacings, the error not growing with ``R``; 10 % in 3-D at 8 and 12.
 * **At rest, independent of the time step.**  The 2-D drop of 16 spacings at the capillary
   time-step limit and at half of it: the rms particle speed at the end below 1 % of
@@ -33,6 +35,7 @@ import numpy as np
 
 from .isph import FlowModels, FlowSolver
 from .lattice import ball, box
+from .neighbours import Boundaries
 from .particles import Particles, Phase
 from .physics.capillarity import capillary_time_step, laplace_time
 from .run_folder import write_json
@@ -43,17 +46,28 @@ SIGMA = 0.072  # N/m, water at 298 K
 
 
 def liquid_drop(x: np.ndarray, sigma: float = SIGMA, viscosity: float = 0.05, spacing: float = SPACING,
-                density: float = DENSITY) -> FlowSolver:
+                density: float = DENSITY, mirrored: bool = False) -> FlowSolver:
     """A free liquid body at positions ``x`` (N, dim) [m] with surface tension ``sigma`` N/m and
-    ``viscosity`` Pa s, no gravity, no drying."""
+    ``viscosity`` Pa s, no gravity, no drying; ``mirrored``: symmetry planes through the origin
+    on every axis (``x`` in the positive sector)."""
     p = Particles.from_arrays(np.asarray(x, float), np.full(len(x), Phase.LIQUID, np.int8), spacing, 300.0, density)
-    return FlowSolver(p, FlowModels(density=density, viscosity=viscosity, surface_tension=sigma))
+    dim = p.x.shape[1]
+    boundaries = Boundaries(mirror=tuple((a, 0.0) for a in range(dim))) if mirrored else Boundaries()
+    return FlowSolver(p, FlowModels(density=density, viscosity=viscosity, surface_tension=sigma), boundaries)
+
+
+def centre(solver: FlowSolver) -> np.ndarray:
+    """The body's centre [m]: the mean position, 0 on mirrored axes."""
+    c = solver.p.x.mean(axis=0)
+    for axis, position in solver.boundaries.mirror:
+        c[axis] = position
+    return c
 
 
 def equivalent_radius(solver: FlowSolver) -> float:
-    """Radius [m] of the disc (sphere) with the particles' volume."""
+    """Radius [m] of the disc (sphere) with the particles' volume (with their mirror images)."""
     p = solver.p
-    volume = float(np.sum(solver.flow_mass / p.rho))
+    volume = float(np.sum(solver.flow_mass / p.rho)) * 2.0 ** len(solver.boundaries.mirror)
     dim = p.x.shape[1]
     return math.sqrt(volume / math.pi) if dim == 2 else (3.0 * volume / (4.0 * math.pi)) ** (1.0 / 3.0)
 
@@ -69,34 +83,38 @@ def advance(solver: FlowSolver, t_end: float, dt_max: float = math.inf, every=No
 
 def interior_pressure(solver: FlowSolver, radius: float) -> float:
     """Mean pressure [Pa] of the particles within ``radius / 2`` of the body's centre."""
-    p = solver.p
-    r = np.linalg.norm(p.x - p.x.mean(axis=0), axis=1)
+    r = np.linalg.norm(solver.p.x - centre(solver), axis=1)
     inner = r < 0.5 * radius
     return float(np.mean(solver.pressure[inner]))
 
 
-def rest_drop(radius_spacings: float, dim: int, sigma: float = SIGMA, viscosity: float = 0.05, capillary_times: float = 2.0,
-              dt_fraction: float = 1.0) -> dict:
-    """Relax a drop from the lattice for ``capillary_times`` ``sqrt(rho R^3 / sigma)`` at
-    ``dt_fraction`` of the capillary time-step limit; its Laplace pressure and final rms speed."""
-    solver = liquid_drop(ball(radius_spacings * SPACING, SPACING, dim), sigma, viscosity)
+def rest_drop(radius_spacings: float, dim: int, sigma: float = SIGMA, viscosity: float = 0.05, capillary_times: float = 3.6,
+              dt_fraction: float = 1.0, mirrored: bool = False) -> dict:
+    """Relax a drop from the lattice for ``capillary_times`` ``t_c = sqrt(rho R^3 / sigma)`` at
+    ``dt_fraction`` of the capillary time-step limit; its Laplace pressure (the interior pressure
+    averaged over the last mode-2 period, ``2 pi / sqrt(6)`` ``t_c``, which the relaxation
+    still rings in) and final rms speed."""
+    solver = liquid_drop(ball(radius_spacings * SPACING, SPACING, dim, sector=mirrored), sigma, viscosity, mirrored=mirrored)
     radius = equivalent_radius(solver)
-    t_end = capillary_times * laplace_time(DENSITY, radius, sigma)
+    t_cap = laplace_time(DENSITY, radius, sigma)
+    t_end = capillary_times * t_cap
+    window = 2.0 * math.pi / math.sqrt(6.0) * t_cap
     dt_max = dt_fraction * capillary_time_step(DENSITY, solver.h, sigma)
     samples = []
 
     def sample(s):
-        if s.t >= 0.75 * t_end:
-            samples.append(interior_pressure(s, radius))
+        if s.t >= t_end - window:
+            samples.append((s.t, interior_pressure(s, radius)))
 
     wall = time.perf_counter()
     advance(solver, t_end, dt_max, sample)
     laplace = (dim - 1) * sigma / radius
     speed = math.sqrt(float(np.mean(np.sum(solver.p.v**2, axis=1))))
+    t, pressure = np.array(samples).T
+    mean = float(np.sum(0.5 * (pressure[1:] + pressure[:-1]) * np.diff(t)) / (t[-1] - t[0]))  # time average
     return {"radius_spacings": radius / SPACING, "particles": solver.p.n, "steps": solver.steps,
-            "pressure_Pa": float(np.mean(samples)), "laplace_Pa": laplace,
-            "laplace_rel": abs(float(np.mean(samples)) / laplace - 1.0),
-            "sigma_measured_N_m": float(np.mean(samples)) * radius / (dim - 1),
+            "pressure_Pa": mean, "laplace_Pa": laplace, "laplace_rel": abs(mean / laplace - 1.0),
+            "sigma_measured_N_m": mean * radius / (dim - 1),
             "rms_speed_over_capillary": speed / math.sqrt(sigma / (DENSITY * radius)),
             "wall_s": time.perf_counter() - wall}
 
@@ -176,7 +194,7 @@ def capillarity_checks(quick: bool = False) -> tuple[list[dict], dict]:
         return checks, reported
     checks.append(_check("Laplace pressure 2-D: error at R=32 over error at R=8", errors[-1] / max(errors[0], 1e-12), 1.0))
     for radius in (8, 12):
-        r = rest_drop(radius, 3, viscosity=0.05 * math.sqrt(radius / 16.0))
+        r = rest_drop(radius, 3, viscosity=0.05 * math.sqrt(radius / 16.0), mirrored=True)
         reported[f"laplace 3-D R={radius}"] = r
         checks.append(_check(f"Laplace pressure 3-D R={radius} spacings: |dp/(2 sigma/R) - 1|", r["laplace_rel"], 0.10))
     full = reported["laplace 2-D R=16"]

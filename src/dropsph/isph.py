@@ -52,7 +52,8 @@ class FlowModels:
     ``shifting``: coefficient ``A`` of Lind et al.'s particle shifting (0: off; about 2 in long runs);
     ``evaporation``: e.g. :class:`~dropsph.physics.evaporation.ScaledEvaporation`, applied after the
     corrector (None: no drying); ``surface_tension`` N/m of the liquid's free surface as a
-    balanced continuum surface force (:mod:`dropsph.physics.capillarity`; 0: none)."""
+    balanced continuum surface force (:mod:`dropsph.physics.capillarity`; 0: none; liquid
+    bodies only until contact angles on the solids exist)."""
 
     density: float = 998.0
     viscosity: float = 1e-3
@@ -98,6 +99,9 @@ class FlowSolver:
         self.pressure = np.zeros(particles.n)
         self.flow_mass = particles.m.copy()  # kinematic mass (kg, per unit depth in 2-D)
         models.solver.tol = models.tol
+        if models.surface_tension > 0 and np.any(particles.phase == Phase.SOLID):
+            raise ValueError("FlowModels.surface_tension: solids are not supported yet (their contact angle has no model); "
+                             "use the eq-22 pair force (cohesion) for suspensions")
         in_body = particles.body >= 0
         self.bodies = RigidBodies.from_particles(particles.x, particles.m, particles.body) if np.any(in_body) else None
         self.last = {}

@@ -112,3 +112,11 @@ def latent_heat(T_K):
 def boiling_point(p_Pa: float = P_ATM) -> float:
     """Saturation temperature of water at ``p_Pa`` [K]."""
     return float(PropsSI("T", "P", p_Pa, "Q", 0, "Water"))
+
+
+@lru_cache(maxsize=None)
+def water_surface_tension(T: float) -> float:
+    """Surface tension of liquid water against its vapour [N/m] at ``T`` K (CoolProp, IAPWS 1994
+    correlation; 0.07206 N/m at 298.15 K)."""
+    return float(PropsSI("I", "T", float(T), "Q", 0, "Water"))
+

@@ -196,12 +196,33 @@ def surface_curvature(x, vol, free, pairs: PairList) -> np.ndarray:
 
 def csf_acceleration(sigma: float, kappa, free, m, rho, pairs: PairList) -> np.ndarray:
     """Balanced continuum surface force as an acceleration (N, dim) [m s^-2] (module docstring):
-    ``sigma kappa_i sum_j m_j (chi_i/rho_i^2 + chi_j/rho_j^2) grad_i W_ij`` with ``chi = ~free``;
-    ``sigma`` N/m, ``kappa`` (N,) 1/m, ``m`` kg (per unit depth in 2-D), ``rho`` kg m^-dim."""
+    ``sigma kappa_i sum_j m_j (chi_i/rho_i^2 + chi_j/rho_j^2) grad_i W_ij`` with ``chi = ~free``,
+    less its mass-weighted mean over each connected body (surface tension is an internal force of
+    the body; for a uniform curvature the mean is zero to round-off); ``sigma`` N/m, ``kappa`` (N,) 1/m, ``m`` kg (per unit depth in 2-D), ``rho`` kg m^-dim."""
     chi = (~np.asarray(free, bool)).astype(float)
-    return -float(sigma) * np.asarray(kappa, float)[:, None] * pressure_acceleration(chi, m, rho, pairs)
+    a = -float(sigma) * np.asarray(kappa, float)[:, None] * pressure_acceleration(chi, m, rho, pairs)
+    # surface tension is internal to each body: take out the net force it would add to one
+    count, body = connected_groups(pairs, np.ones(pairs.n, bool))
+    mass = np.bincount(body, weights=m, minlength=count)
+    for axis in range(a.shape[1]):
+        net = np.bincount(body, weights=m * a[:, axis], minlength=count)
+        a[:, axis] -= np.divide(net, mass, out=np.zeros(count), where=mass > 0)[body]
+    return a
 
 
 def laplace_time(density: float, radius: float, sigma: float) -> float:
     """Capillary (inertial) time ``sqrt(rho R^3 / sigma)`` [s] of a drop of radius ``R`` m."""
     return math.sqrt(density * radius**3 / sigma) if sigma > 0 else math.inf
+
+
+def capillary_numbers(sigma: float, viscosity: float, density: float, radius: float, velocity: float) -> dict:
+    """Capillarity of a drying droplet against its drying: the capillary number ``Ca = mu U / sigma``,
+    the capillary (inertial) relaxation time ``t_sigma = sqrt(rho R^3 / sigma)`` [s], the drying
+    time ``t_dry = R / U`` [s] (the surface receding by a radius at the drying velocity ``U`` m/s)
+    and their ratio; ``sigma`` N/m, ``viscosity`` Pa s, ``density`` kg m^-3, ``radius`` m."""
+    t_sigma = laplace_time(density, radius, sigma)
+    t_dry = radius / velocity if velocity > 0 else math.inf
+    return {"capillary_number": viscosity * velocity / sigma if sigma > 0 else math.inf,
+            "capillary_time_s": t_sigma, "drying_time_s": t_dry,
+            "capillary_over_drying_time": t_sigma / t_dry if math.isfinite(t_dry) else 0.0}
+

@@ -17,8 +17,12 @@ cover the surface), ``surface_solid_fraction``, ``solid_cluster_count``, ``mean_
 ``detached_particles`` (condensed particles outside the droplet's largest body), ``steps``.
 
 The summary adds ``first_period_end_s``: the first output time at which the normalised drying
-rate falls below ``morphology.first_period_threshold`` (NaN while it has not), and
-``detached_particles_max``, the largest ``detached_particles`` of any row.
+rate falls below ``morphology.first_period_threshold`` (NaN while it has not),
+``detached_particles_max``, the largest ``detached_particles`` of any row, and the capillarity
+against the drying (:func:`capillarity_summary`): ``surface_tension_N_m``, ``drying_velocity_m_s``,
+``capillary_number`` (``mu U / sigma``), ``capillary_time_s`` (``sqrt(rho R^3 / sigma)``) and
+``capillary_over_drying_time`` (over ``R / U``), and the same with water's surface tension
+(``water_...``).
 """
 
 from __future__ import annotations
@@ -31,6 +35,7 @@ from ..lattice import ball
 from ..loop import grown_box
 from ..morphology import detached_particles, pore_structure, solid_clusters, surface_solid_fraction
 from ..particles import Particles, Phase
+from ..physics.capillarity import capillary_numbers
 from ..physics.evaporation import ScaledEvaporation, scaled_flux
 from ..physics.pairwise import strength_table
 from ..physics.surface import surface_areas
@@ -103,6 +108,29 @@ def outline_areas(solver: FlowSolver) -> np.ndarray:
     return area
 
 
+def capillarity_summary(case: Case) -> dict:
+    """Capillarity of the run against its drying (:func:`~dropsph.physics.capillarity.capillary_numbers`)
+    for the model's surface tension and, beside it, water's at the initial temperature, at the
+    drying velocity of the scaled flux (``layers_per_s`` spacings per second) and the initial
+    radius.  The model's surface tension is the eq-22 pair force's Kirkwood-Buff tension of a
+    flat lattice surface (:func:`~dropsph.calibrate.flat_surface_tension`, liquid-liquid factor
+    times ``s``); relaxed surfaces measure about 17 % more (docs/method.md)."""
+    from ..calibrate import flat_surface_tension
+    from ..properties import water_surface_tension
+
+    g, f = case.geometry, case.flow
+    velocity = case.drying.layers_per_s * g.spacing_m
+    sigma = flat_surface_tension(f.cohesion_m_s2 * f.liquid_liquid, g.spacing_m, case.numerics.cutoff_spacings, f.density_kg_m3)
+    water = water_surface_tension(case.initial.temperature_K)
+    out = {"surface_tension_N_m": sigma, "water_surface_tension_N_m": water, "drying_velocity_m_s": velocity}
+    for prefix, value in (("", sigma), ("water_", water)):
+        numbers = capillary_numbers(value, f.viscosity_Pa_s, f.density_kg_m3, g.radius_m, velocity) if value > 0 else {}
+        out[prefix + "capillary_number"] = numbers.get("capillary_number", float("nan"))
+        out[prefix + "capillary_time_s"] = numbers.get("capillary_time_s", float("nan"))
+        out[prefix + "capillary_over_drying_time"] = numbers.get("capillary_over_drying_time", float("nan"))
+    return out
+
+
 def first_period_end(t, normalised_rate, threshold: float) -> float:
     """First time [s] at which the normalised drying rate falls below ``threshold`` (NaN if never)."""
     t, r = np.asarray(t, float), np.asarray(normalised_rate, float)
@@ -120,6 +148,7 @@ class SuspensionJob(CaseJob):
         self.liquid0 = float(p.m[p.liquid].sum())
         self.flux = scaled_flux(p.spacing, case.flow.density_kg_m3, layers=case.drying.layers_per_s)
         self.last = None
+        self.capillarity = capillarity_summary(case)
 
     def evaporated(self) -> float:
         ev = self.model.models.evaporation
@@ -193,7 +222,7 @@ class SuspensionJob(CaseJob):
             "pore_size_distribution": {"diameter_m": [float(v) for v in pores.pore_diameters_m],
                                        "volume_fraction": [float(v) for v in pores.pore_volume_fraction]},
             "final_T_surface_K": float(case.initial.temperature_K), "final_T_mean_K": float(case.initial.temperature_K),
-            "steps": self.model.steps, "particles": self.model.p.n,
+            "steps": self.model.steps, "particles": self.model.p.n, **self.capillarity,
         }
 
 
