@@ -49,6 +49,10 @@ def _setup(kind: str, place: Path, finished: Path):
         extra = ("--set", "geometry.symmetry='full'") if kind == "full sphere 80" else ()
         extra += ("--set", "liquid.reference_temperature_K=350") if kind == "hot humid gas" else ()
         return (*run, "--set", override, *extra), word
+    if kind in ("surface tension negative", "surface tension nan", "surface tension on a droplet"):
+        case = "fig1-d2law" if kind == "surface tension on a droplet" else "capillary-square"
+        value = {"surface tension negative": "-0.01", "surface tension nan": "nan"}.get(kind, "0.05")
+        return ("run", case, "--quiet", "--out", "r", "--set", f"liquid.surface_tension_N_m={value}"), "liquid.surface_tension_N_m"
     if kind == "alpha inf":
         return ("run", "fig1-basin", "--quiet", "--out", "r", "--set", "transfer.alpha_W_m2K=inf"), "transfer.alpha_W_m2K"
     if kind == "beta huge":
@@ -130,7 +134,8 @@ KINDS = ["t_end inf", "t_end huge", "interval 1e-12", "interval 1e-9", "interval
          "sweep is a folder", "figure damaged history", "figure summary not an object", "compare summary not an object",
          "figure out is a folder", "figure renamed fields", "figure other version", "rve radius 0", "rve cell 10 m",
          "rve huge box", "calibrate spacing 0", "calibrate slab nan", "calibrate slab huge", "calibrate s nan",
-         "validate resolutions abc", "validate resolutions nan", "validate capillarity set", "validate unknown"]
+         "validate resolutions abc", "validate resolutions nan", "validate capillarity set", "validate unknown",
+         "surface tension negative", "surface tension nan", "surface tension on a droplet"]
 
 
 def _state(root: Path) -> dict:

@@ -33,43 +33,15 @@ from pathlib import Path
 
 import numpy as np
 
-from .isph import FlowModels, FlowSolver
+from .isph import FlowSolver
 from .lattice import ball, box
-from .neighbours import Boundaries
-from .particles import Particles, Phase
 from .physics.capillarity import capillary_time_step, laplace_time
 from .run_folder import write_json
+from .scenarios.capillary_drop import aspect, equivalent_radius, interior_pressure, liquid_drop
 
 SPACING = 0.25e-3  # m
 DENSITY = 998.0  # kg m^-3
 SIGMA = 0.072  # N/m, water at 298 K
-
-
-def liquid_drop(x: np.ndarray, sigma: float = SIGMA, viscosity: float = 0.05, spacing: float = SPACING,
-                density: float = DENSITY, mirrored: bool = False) -> FlowSolver:
-    """A free liquid body at positions ``x`` (N, dim) [m] with surface tension ``sigma`` N/m and
-    ``viscosity`` Pa s, no gravity, no drying; ``mirrored``: symmetry planes through the origin
-    on every axis (``x`` in the positive sector)."""
-    p = Particles.from_arrays(np.asarray(x, float), np.full(len(x), Phase.LIQUID, np.int8), spacing, 300.0, density)
-    dim = p.x.shape[1]
-    boundaries = Boundaries(mirror=tuple((a, 0.0) for a in range(dim))) if mirrored else Boundaries()
-    return FlowSolver(p, FlowModels(density=density, viscosity=viscosity, surface_tension=sigma), boundaries)
-
-
-def centre(solver: FlowSolver) -> np.ndarray:
-    """The body's centre [m]: the mean position, 0 on mirrored axes."""
-    c = solver.p.x.mean(axis=0)
-    for axis, position in solver.boundaries.mirror:
-        c[axis] = position
-    return c
-
-
-def equivalent_radius(solver: FlowSolver) -> float:
-    """Radius [m] of the disc (sphere) with the particles' volume (with their mirror images)."""
-    p = solver.p
-    volume = float(np.sum(solver.flow_mass / p.rho)) * 2.0 ** len(solver.boundaries.mirror)
-    dim = p.x.shape[1]
-    return math.sqrt(volume / math.pi) if dim == 2 else (3.0 * volume / (4.0 * math.pi)) ** (1.0 / 3.0)
 
 
 def advance(solver: FlowSolver, t_end: float, dt_max: float = math.inf, every=None) -> None:
@@ -79,13 +51,6 @@ def advance(solver: FlowSolver, t_end: float, dt_max: float = math.inf, every=No
         solver.step(dt)
         if every is not None:
             every(solver)
-
-
-def interior_pressure(solver: FlowSolver, radius: float) -> float:
-    """Mean pressure [Pa] of the particles within ``radius / 2`` of the body's centre."""
-    r = np.linalg.norm(solver.p.x - centre(solver), axis=1)
-    inner = r < 0.5 * radius
-    return float(np.mean(solver.pressure[inner]))
 
 
 def rest_drop(radius_spacings: float, dim: int, sigma: float = SIGMA, viscosity: float = 0.05, capillary_times: float = 3.6,
@@ -117,12 +82,6 @@ def rest_drop(radius_spacings: float, dim: int, sigma: float = SIGMA, viscosity:
             "sigma_measured_N_m": mean * radius / (dim - 1),
             "rms_speed_over_capillary": speed / math.sqrt(sigma / (DENSITY * radius)),
             "wall_s": time.perf_counter() - wall}
-
-
-def aspect(x: np.ndarray) -> float:
-    """``x``-extent minus ``y``-extent [m] of the particles (second moments: ``2 (sqrt<x^2> - sqrt<y^2>)``)."""
-    c = x - x.mean(axis=0)
-    return float(2.0 * (math.sqrt(np.mean(c[:, 0] ** 2)) - math.sqrt(np.mean(c[:, 1] ** 2))))
 
 
 def oscillation_period(radius_spacings: float = 16.0, sigma: float = SIGMA, viscosity: float = 1e-3,

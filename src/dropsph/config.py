@@ -32,6 +32,7 @@ class Geometry(_Section):
     radius_m: float = Field(0.7e-3, gt=0, lt=0.1, description="initial droplet radius, m")
     particles_per_radius: float = Field(10.0, ge=3, le=80, description="droplet resolution, spacings per radius")
     symmetry: Literal["octant", "full"] = Field("octant", description="octant with three mirror planes, or the full sphere")
+    shape: Literal["disc", "sphere", "square"] = Field("disc", description="capillary-drop: the body at the start (2-D disc or square of side 2 radius_m, 3-D sphere)")
     depth_m: float = Field(10e-3, gt=0, lt=1.0, description="basin depth (adiabatic bottom), m")
     spacing_m: float = Field(0.25e-3, gt=0, lt=0.01, description="particle spacing of a basin or a suspension, m")
     width_spacings: int = Field(4, ge=4, le=64, description="basin column width in spacings (periodic sideways)")
@@ -124,6 +125,7 @@ class VapourPressure(_Section):
 
 class Liquid(_Section):
     reference_temperature_K: Optional[float] = Field(None, gt=0, description="temperature of the constant liquid properties, K; default: mean of initial and gas temperature")
+    surface_tension_N_m: Optional[float] = Field(None, gt=0, le=1.0, description="surface tension of the liquid against its gas, N/m (capillary-drop); default: water at initial.temperature_K (CoolProp)")
 
 
 class Conduction(_Section):

@@ -209,6 +209,23 @@ def porous_history_figure(rows: list[dict], path: Path) -> None:
     plt.close(fig)
 
 
+def capillary_drop_figure(rows: list[dict], path: Path) -> None:
+    """Capillary drop: interior against Laplace pressure, rms speed and the body's largest radius against time."""
+    t = _col(rows, "t_s")
+    fig, ax = plt.subplots(1, 3, figsize=(13, 3.8))
+    ax[0].plot(t, _col(rows, "interior_pressure_Pa"), label="interior")
+    ax[0].plot(t, _col(rows, "laplace_pressure_Pa"), "--", label="Laplace (dim-1) σ/R")
+    ax[0].set(xlabel="time [s]", ylabel="pressure [Pa]")
+    ax[0].legend(fontsize=8)
+    ax[1].semilogy(t[1:], np.maximum(_col(rows, "rms_speed_m_s")[1:], 1e-12))
+    ax[1].set(xlabel="time [s]", ylabel="rms speed [m/s]")
+    ax[2].plot(t, 1e3 * _col(rows, "max_radius_m"))
+    ax[2].set(xlabel="time [s]", ylabel="largest radius [mm]")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
 def porous_snapshots_figure(snapshots: Path, path: Path, columns: int = 5) -> None:
     """Snapshots of a porous-layer run like the paper's Figure 4: solids red, liquid blue, gas
     small and coloured by its vapour pressure."""

@@ -5,6 +5,7 @@
 ``crust-droplet``       :mod:`~dropsph.scenarios.crust` (two-period 1-D droplet)
 ``suspension``          :mod:`~dropsph.scenarios.suspension` (Figures 2-3)
 ``porous-layer``        :mod:`~dropsph.scenarios.porous_layer` (Figure 4)
+``capillary-drop``      :mod:`~dropsph.scenarios.capillary_drop` (surface tension alone)
 ======================  ===============================================================
 
 Adding a kind is adding a module with a :class:`~dropsph.scenarios.base.Scenario` and naming it
@@ -24,10 +25,12 @@ from ..config import Case, CaseError, apply_override, load, parse, reference_mar
 from .base import ALL, Scenario
 from .crust import CRUST_DROPLET
 from .fixed_particles import BASIN, DROPLET
+from .capillary_drop import CAPILLARY_DROP
 from .porous_layer import POROUS_LAYER
 from .suspension import SUSPENSION
 
-REGISTRY: dict[str, Scenario] = {s.kind: s for s in (DROPLET, BASIN, CRUST_DROPLET, SUSPENSION, POROUS_LAYER)}
+REGISTRY: dict[str, Scenario] = {s.kind: s for s in (DROPLET, BASIN, CRUST_DROPLET, SUSPENSION, POROUS_LAYER,
+                                                     CAPILLARY_DROP)}
 
 _TOP = ("name", "description", "model")
 

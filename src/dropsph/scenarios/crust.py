@@ -45,8 +45,8 @@ class CrustDropletScenario(Scenario):
     kind = "crust-droplet"
     description = "1-D droplet with suspended solids: constant-rate period, crust, diffusion-limited period"
     models = ("reference1d",)
-    reads = {"geometry": {"kind", "radius_m"}, "gas": ALL, "transfer": ALL, "vapour_pressure": ALL, "liquid": ALL,
-             "crust": ALL}
+    reads = {"geometry": {"kind", "radius_m"}, "gas": ALL, "transfer": ALL, "vapour_pressure": ALL,
+             "liquid": {"reference_temperature_K"}, "crust": ALL}
     summary_keys = ("crust_time_s", "drying_time_s", "D_eff_over_D", "biot_number", "final_T_K", "wall_s")
 
     def check(self, case):

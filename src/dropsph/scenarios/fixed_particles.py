@@ -22,7 +22,7 @@ from ..reference1d import Reference1D, quasi_steady
 from .base import ALL, CaseJob, Scenario, Solved
 from .common import liquid_properties, transfer_law
 
-_SHARED = {"gas": ALL, "transfer": ALL, "vapour_pressure": ALL, "liquid": ALL, "conduction": ALL, "numerics": ALL,
+_SHARED = {"gas": ALL, "transfer": ALL, "vapour_pressure": ALL, "liquid": {"reference_temperature_K"}, "conduction": ALL, "numerics": ALL,
            "reference1d": ALL}
 
 
