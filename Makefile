@@ -21,7 +21,7 @@ test: $(STAMP)
 validate: $(STAMP)
 	$(VENV)/bin/dropsph validate fig1 --out results/validate-fig1 --resolutions 7,10,14
 	-$(VENV)/bin/dropsph validate suspension --out results/validate-suspension
-	$(VENV)/bin/dropsph validate capillarity --out results/validate-capillarity
+	-$(VENV)/bin/dropsph validate capillarity --out results/validate-capillarity
 	DROPSPH_VALIDATION_RECORD=results/validate-fig1/validation.json \
 	DROPSPH_SUSPENSION_RECORD=results/validate-suspension/validation.json \
 	DROPSPH_CAPILLARITY_RECORD=results/validate-capillarity/validation.json $(PY) -m pytest -q -m validation

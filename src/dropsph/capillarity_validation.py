@@ -15,12 +15,16 @@ Liquid drops without gravity or drying, built through :class:`~dropsph.isph.Flow
   ``sqrt(sigma / (rho R))`` at both, and the surface tension measured from the Laplace pressure
   changing by less than 2 %.
 * **Oscillation.**  A 2-D drop of 16 spacings, relaxed as above, then given the velocity of its
-  mode-2 oscillation ``v = (U/R)(x, -y)`` (amplitude ``U / (R omega)`` 5 %, viscosity 1 mPa s): the period, from the zero crossings of
-  the aspect ``x``-extent minus ``y``-extent, against Rayleigh's ``omega^2 = 6 sigma / (rho R^3)``
+  mode-2 oscillation ``v = (U/R)(x, -y)`` (amplitude ``U / (R omega)`` 10 %, viscosity 10 mPa s,
+  Ohnesorge number 0.02, whose damping shifts the frequency by 0.1 %): the period from the zero
+  crossings over two periods of the aspect ``x``-extent minus ``y``-extent, against Rayleigh's
+  ``omega^2 = 6 sigma / (rho R^3)``
   (``n (n^2 - 1) sigma / (rho R^3)`` with ``n = 2`` in 2-D), within 5 %.
-* **Capillary time.**  A square patch becomes a disc: the time until its largest radial
-  distance is within 5 % of the disc radius, at ``sigma`` and at ``4 sigma``; at fixed viscosity
-  ratio (Ohnesorge number) the ratio of the two times is 2 within 10 %.
+  Also at 24 spacings (reported: the error's trend with resolution).
+* **Capillary time.**  A square patch of 20 spacings becomes a disc: the time at which its
+  four-fold moment ``mean(r^4 cos 4 phi)`` first vanishes, at ``sigma`` and at ``4 sigma`` with the
+  same viscosity (20 mPa s; Ohnesorge numbers 0.04 and 0.02): the ratio of the two times is 2
+  within 10 % (capillary-inertial scaling ``t ~ sqrt(rho R^3 / sigma)``).
 
 Every drop is water-like (998 kg m^-3), spacing 0.25 mm, SI units throughout.
 """
@@ -84,13 +88,14 @@ def rest_drop(radius_spacings: float, dim: int, sigma: float = SIGMA, viscosity:
             "wall_s": time.perf_counter() - wall}
 
 
-def oscillation_period(radius_spacings: float = 16.0, sigma: float = SIGMA, viscosity: float = 1e-3,
-                       amplitude: float = 0.05, periods: float = 1.6) -> dict:
+def oscillation_period(radius_spacings: float = 16.0, sigma: float = SIGMA, viscosity: float = 0.01,
+                       amplitude: float = 0.1, periods: float = 2.0, shifting: float = 0.0) -> dict:
     """Period [s] of the mode-2 oscillation of a 2-D drop against Rayleigh's (module docstring)."""
     solver = liquid_drop(ball(radius_spacings * SPACING, SPACING, 2), sigma, 0.05)
     radius = equivalent_radius(solver)
     advance(solver, 2.0 * laplace_time(DENSITY, radius, sigma))  # relaxed from the lattice first
     solver.models.viscosity = viscosity
+    solver.models.shifting = shifting
     start = solver.t
     omega = math.sqrt(6.0 * sigma / (DENSITY * radius**3))
     theory = 2.0 * math.pi / omega
@@ -107,29 +112,38 @@ def oscillation_period(radius_spacings: float = 16.0, sigma: float = SIGMA, visc
     wall = time.perf_counter()
     advance(solver, start + periods * theory, every=record)
     t, a = np.array(times), np.array(values)
-    crossings = []
-    for k in range(1, len(t)):
-        if t[k] > 0.25 * theory and (a[k - 1] > 0 >= a[k] or a[k - 1] < 0 <= a[k]):
-            crossings.append(t[k - 1] + (t[k] - t[k - 1]) * a[k - 1] / (a[k - 1] - a[k]))
-    # the motion starts at the rest aspect; crossings at T/2, T, 3T/2 are half a period apart
-    period = 2.0 * float(np.mean(np.diff(crossings))) if len(crossings) >= 2 else float("nan")
-    return {"period_s": period, "theory_s": theory, "period_rel": abs(period / theory - 1.0), "crossings_s": crossings,
+    crossings = [t[k - 1] + (t[k] - t[k - 1]) * a[k - 1] / (a[k - 1] - a[k]) for k in range(1, len(t))
+                 if a[k - 1] * a[k] < 0 and t[k] > 0.25 * theory]
+    # zero crossings of the aspect at T/2, T, 3T/2: half a period apart
+    period = 2.0 * float(np.mean(np.diff(crossings))) if len(crossings) > 1 else float("nan")
+    return {"period_s": period, "theory_s": theory, "period_rel": abs(period / theory - 1.0),
+            "crossings_s": [float(c) for c in crossings], "ohnesorge_number": viscosity / math.sqrt(DENSITY * sigma * radius),
             "steps": solver.steps, "wall_s": time.perf_counter() - wall}
 
 
-def square_to_disc_time(side_spacings: float, sigma: float, viscosity: float, tolerance: float = 0.05) -> float:
-    """Time [s] until a square patch's largest radial distance is within ``tolerance`` of its disc radius."""
+def fourfold_moment(x: np.ndarray) -> float:
+    """The body's four-fold moment ``mean(r^4 cos 4 phi)`` about its centre [m^4]: negative for a
+    square with its sides on the axes (its corners on the diagonals), zero for a disc."""
+    c = x - x.mean(axis=0)
+    return float(np.mean(c[:, 0] ** 4 - 6.0 * c[:, 0] ** 2 * c[:, 1] ** 2 + c[:, 1] ** 4))
+
+
+def square_to_disc_time(side_spacings: float, sigma: float, viscosity: float) -> float:
+    """Time [s] at which a square patch first becomes a disc: its four-fold moment
+    (:func:`fourfold_moment`) first changes sign (a quarter period of the four-fold mode,
+    ``omega^2 = 60 sigma / (rho R^3)`` for an inviscid 2-D drop); NaN if not within 20 capillary times."""
     half = 0.5 * side_spacings * SPACING
     solver = liquid_drop(box([-half, -half], [half, half], SPACING), sigma, viscosity)
-    radius = equivalent_radius(solver)
-    t_cap = laplace_time(DENSITY, radius, sigma)
+    t_cap = laplace_time(DENSITY, equivalent_radius(solver), sigma)
+    last = [0.0, fourfold_moment(solver.p.x)]
     done = []
 
     def check(s):
         if not done:
-            r = np.linalg.norm(s.p.x - s.p.x.mean(axis=0), axis=1).max() + 0.5 * SPACING
-            if r <= (1.0 + tolerance) * radius:
-                done.append(s.t)
+            m4 = fourfold_moment(s.p.x)
+            if m4 * last[1] <= 0.0:
+                done.append(last[0] + (s.t - last[0]) * last[1] / (last[1] - m4))
+            last[:] = [s.t, m4]
 
     while not done and solver.t < 20.0 * t_cap:
         advance(solver, solver.t + 0.05 * t_cap, every=check)
@@ -167,9 +181,9 @@ def capillarity_checks(quick: bool = False) -> tuple[list[dict], dict]:
     osc = oscillation_period()
     reported["oscillation 2-D R=16"] = osc
     checks.append(_check("mode-2 oscillation period 2-D R=16: |T/T_Rayleigh - 1|", osc["period_rel"], 0.05))
-    # same Ohnesorge number at both surface tensions: mu scales with sqrt(sigma)
+    reported["oscillation 2-D R=24"] = oscillation_period(24.0, viscosity=0.01 * math.sqrt(1.5))
     t1 = square_to_disc_time(20, SIGMA, 0.02)
-    t4 = square_to_disc_time(20, 4.0 * SIGMA, 0.04)
+    t4 = square_to_disc_time(20, 4.0 * SIGMA, 0.02)
     reported["square to disc"] = {"time_sigma_s": t1, "time_4sigma_s": t4}
     checks.append(_check("square to disc: |t(sigma) / t(4 sigma) / 2 - 1|", abs(t1 / t4 / 2.0 - 1.0), 0.10))
     return checks, reported

@@ -197,14 +197,19 @@ def surface_curvature(x, vol, free, pairs: PairList) -> np.ndarray:
 def csf_acceleration(sigma: float, kappa, free, m, rho, pairs: PairList) -> np.ndarray:
     """Balanced continuum surface force as an acceleration (N, dim) [m s^-2] (module docstring):
     ``sigma kappa_i sum_j m_j (chi_i/rho_i^2 + chi_j/rho_j^2) grad_i W_ij`` with ``chi = ~free``,
-    less its mass-weighted mean over each connected body (surface tension is an internal force of
-    the body; for a uniform curvature the mean is zero to round-off); ``sigma`` N/m, ``kappa`` (N,) 1/m, ``m`` kg (per unit depth in 2-D), ``rho`` kg m^-dim."""
+    less its mass-weighted mean over each connected body along the axes without a mirror plane
+    (surface tension is an internal force of the body; for a uniform curvature the mean is zero to
+    round-off); ``sigma`` N/m, ``kappa`` (N,) 1/m, ``m`` kg (per unit depth in 2-D), ``rho`` kg m^-dim."""
     chi = (~np.asarray(free, bool)).astype(float)
     a = -float(sigma) * np.asarray(kappa, float)[:, None] * pressure_acceleration(chi, m, rho, pairs)
-    # surface tension is internal to each body: take out the net force it would add to one
+    # surface tension is internal to each body: take out the net force it would add to one (not
+    # along an axis with a mirror plane, where the images carry the balancing force)
     count, body = connected_groups(pairs, np.ones(pairs.n, bool))
     mass = np.bincount(body, weights=m, minlength=count)
+    mirrored = {axis for axis, _ in pairs.boundaries.mirror}
     for axis in range(a.shape[1]):
+        if axis in mirrored:
+            continue
         net = np.bincount(body, weights=m * a[:, axis], minlength=count)
         a[:, axis] -= np.divide(net, mass, out=np.zeros(count), where=mass > 0)[body]
     return a
