@@ -82,7 +82,7 @@ def test_uniform_curvature_is_balanced_exactly_by_the_projection(monkeypatch):
     x = ball(10 * SPACING, SPACING, 2) + 0.05 * SPACING * rng.standard_normal((len(ball(10 * SPACING, SPACING, 2)), 2))
     solver = liquid_drop(x, viscosity=1e-3)
     kappa = 1.0 / equivalent_radius(solver)
-    monkeypatch.setattr(isph, "surface_curvature", lambda x, vol, free, pairs, **kw: np.full(len(x), kappa))
+    monkeypatch.setattr(isph, "surface_curvature", lambda x, vol, free, pairs, *args, **kw: np.full(len(x), kappa))
     solver.step(1e-5)
     free = solver.last["free"]
     assert np.allclose(solver.pressure[~free], SIGMA * kappa, rtol=1e-6)

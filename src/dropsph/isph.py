@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .kernels import smoothing_length
-from .neighbours import Boundaries, build_pairs
+from .neighbours import Boundaries, build_pairs, connected_groups
 from .operators import density_summation
 from .particles import Particles, Phase
 from .physics.capillarity import capillary_time_step, csf_acceleration, surface_curvature
@@ -154,8 +154,9 @@ class FlowSolver:
         free = free_surface(vol, pairs_s, m.free_surface_threshold) | ~active
         kappa = None
         if m.surface_tension > 0:
-            kappa = surface_curvature(x_star, np.where(active, vol, 0.0), free & active, pairs_s)
-            a_s = csf_acceleration(m.surface_tension, kappa, free, self.flow_mass, p.rho, pairs_s)
+            groups = connected_groups(pairs_s, active)  # inactive particles have no pairs: each a group of its own
+            kappa = surface_curvature(x_star, np.where(active, vol, 0.0), free & active, pairs_s, groups)
+            a_s = csf_acceleration(m.surface_tension, kappa, free, self.flow_mass, p.rho, pairs_s, groups)
             v_star = v_star + dt * np.where(moving[:, None], a_s, 0.0)
         div_star = divergence(v_star, vol, pairs_s)
         rhs = div_star / dt

@@ -163,10 +163,11 @@ def _fit_curvature(free, depth, normal, indptr, j, sign, xij, w, w0, h, out):
             out[i] = (dim - 1) * 2.0 * sol[0] / (h * math.sqrt(disc))
 
 
-def surface_curvature(x, vol, free, pairs: PairList) -> np.ndarray:
+def surface_curvature(x, vol, free, pairs: PairList, groups=None) -> np.ndarray:
     """Total curvature ``kappa`` (N,) [1/m] of the free surface (steps 1-4 of the module
     docstring): on the ``free`` particles the smoothed circle/sphere fit, inside their kernel
-    average.  ``x`` (N, dim) m, ``vol`` (N,) m^dim (0 for particles outside the body)."""
+    average.  ``x`` (N, dim) m, ``vol`` (N,) m^dim (0 for particles outside the body);
+    ``groups``: the bodies, ``connected_groups(pairs, vol > 0)``, where the caller has them."""
     x = np.asarray(x, float)
     n, dim = x.shape
     vol = np.asarray(vol, float)
@@ -187,24 +188,25 @@ def surface_curvature(x, vol, free, pairs: PairList) -> np.ndarray:
     near = free[pairs.j]
     num = np.bincount(pairs.i, weights=np.where(near, pairs.w * kappa[pairs.j], 0.0), minlength=n)
     den = np.bincount(pairs.i, weights=np.where(near, pairs.w, 0.0), minlength=n)
-    count, body = connected_groups(pairs, present)
+    count, body = connected_groups(pairs, present) if groups is None else groups
     mean = (np.bincount(body, weights=np.where(free, kappa, 0.0), minlength=count)
             / np.maximum(np.bincount(body, weights=free.astype(float), minlength=count), 1.0))
     inside = np.where(den > 0, num / np.where(den > 0, den, 1.0), mean[body])
     return np.where(free, kappa, np.where(present, inside, 0.0))
 
 
-def csf_acceleration(sigma: float, kappa, free, m, rho, pairs: PairList) -> np.ndarray:
+def csf_acceleration(sigma: float, kappa, free, m, rho, pairs: PairList, groups=None) -> np.ndarray:
     """Balanced continuum surface force as an acceleration (N, dim) [m s^-2] (module docstring):
     ``sigma kappa_i sum_j m_j (chi_i/rho_i^2 + chi_j/rho_j^2) grad_i W_ij`` with ``chi = ~free``,
     less its mass-weighted mean over each connected body along the axes without a mirror plane
     (surface tension is an internal force of the body; for a uniform curvature the mean is zero to
-    round-off); ``sigma`` N/m, ``kappa`` (N,) 1/m, ``m`` kg (per unit depth in 2-D), ``rho`` kg m^-dim."""
+    round-off); ``sigma`` N/m, ``kappa`` (N,) 1/m, ``m`` kg (per unit depth in 2-D), ``rho`` kg m^-dim;
+    ``groups``: the connected bodies of ``pairs`` (:func:`~dropsph.neighbours.connected_groups`), where the caller has them."""
     chi = (~np.asarray(free, bool)).astype(float)
     a = -float(sigma) * np.asarray(kappa, float)[:, None] * pressure_acceleration(chi, m, rho, pairs)
     # surface tension is internal to each body: take out the net force it would add to one (not
     # along an axis with a mirror plane, where the images carry the balancing force)
-    count, body = connected_groups(pairs, np.ones(pairs.n, bool))
+    count, body = connected_groups(pairs, np.ones(pairs.n, bool)) if groups is None else groups
     mass = np.bincount(body, weights=m, minlength=count)
     mirrored = {axis for axis, _ in pairs.boundaries.mirror}
     for axis in range(a.shape[1]):

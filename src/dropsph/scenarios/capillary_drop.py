@@ -36,14 +36,16 @@ from .base import ALL, CaseJob, Scenario
 
 
 def liquid_drop(x: np.ndarray, sigma: float = 0.072, viscosity: float = 0.05, spacing: float = 0.25e-3,
-                density: float = 998.0, mirrored: bool = False) -> FlowSolver:
+                density: float = 998.0, mirrored: bool = False, temperature: float = 300.0,
+                cutoff_spacings: float = 3.1) -> FlowSolver:
     """A free liquid body at positions ``x`` (N, dim) [m] with surface tension ``sigma`` N/m and
     ``viscosity`` Pa s, no gravity, no drying; ``mirrored``: symmetry planes through the origin
-    on every axis (``x`` in the positive sector)."""
-    p = Particles.from_arrays(np.asarray(x, float), np.full(len(x), Phase.LIQUID, np.int8), spacing, 300.0, density)
+    on every axis (``x`` in the positive sector); ``temperature`` K (not used by the flow)."""
+    p = Particles.from_arrays(np.asarray(x, float), np.full(len(x), Phase.LIQUID, np.int8), spacing, temperature, density)
     dim = p.x.shape[1]
     boundaries = Boundaries(mirror=tuple((a, 0.0) for a in range(dim))) if mirrored else Boundaries()
-    return FlowSolver(p, FlowModels(density=density, viscosity=viscosity, surface_tension=sigma), boundaries)
+    models = FlowModels(density=density, viscosity=viscosity, surface_tension=sigma, cutoff_spacings=cutoff_spacings)
+    return FlowSolver(p, models, boundaries)
 
 
 def centre(solver: FlowSolver) -> np.ndarray:
@@ -89,12 +91,8 @@ def build_drop(case: Case) -> FlowSolver:
         x = box((-g.radius_m, -g.radius_m), (g.radius_m, g.radius_m), g.spacing_m)
     else:
         x = ball(g.radius_m, g.spacing_m, 3 if g.shape == "sphere" else 2, sector=octant)
-    p = Particles.from_arrays(x, np.full(len(x), Phase.LIQUID, np.int8), g.spacing_m, case.initial.temperature_K,
-                              f.density_kg_m3)
-    boundaries = Boundaries(mirror=((0, 0.0), (1, 0.0), (2, 0.0))) if octant else Boundaries()
-    models = FlowModels(density=f.density_kg_m3, viscosity=f.viscosity_Pa_s, surface_tension=surface_tension(case),
-                        cutoff_spacings=case.numerics.cutoff_spacings, relax=0.0)
-    return FlowSolver(p, models, boundaries)
+    return liquid_drop(x, surface_tension(case), f.viscosity_Pa_s, g.spacing_m, f.density_kg_m3, mirrored=octant,
+                       temperature=case.initial.temperature_K, cutoff_spacings=case.numerics.cutoff_spacings)
 
 
 class CapillaryDropJob(CaseJob):
