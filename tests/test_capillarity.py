@@ -143,3 +143,28 @@ def test_surface_force_adds_no_net_force_to_a_body():
     net = np.abs(np.sum(solver.flow_mass[:, None] * a, axis=0))
     assert np.all(net <= 1e-12 * np.sum(solver.flow_mass[:, None] * np.abs(a), axis=0))
     assert np.mean(np.sum(a[free] * (x[free] / np.linalg.norm(x[free], axis=1)[:, None]), axis=1)) < 0
+
+
+def test_deformed_drop_accelerates_as_rayleighs_mode():
+    """A relaxed 2-D drop of 8 spacings stretched into its mode-2 shape, released from rest: the
+    step's acceleration against the potential flow of Rayleigh's mode, ``a = -omega^2 eps (x, -y)``.
+    Its Rayleigh quotient (whole drop) and the free-surface particles' tangential part must both
+    follow it; the one-sided pressure gradient of unrenormalised free-surface rows gave 0.61 and 0.14."""
+    solver = liquid_drop(ball(8 * SPACING, SPACING, 2), SIGMA, 0.05)
+    while solver.t < 1.5 * math.sqrt(DENSITY * equivalent_radius(solver) ** 3 / SIGMA):
+        solver.step(solver.stable_dt())
+    x = solver.p.x - solver.p.x.mean(axis=0)
+    eps = 0.03
+    x[:, 0] *= 1 + eps
+    x[:, 1] /= 1 + eps
+    drop = liquid_drop(x, SIGMA, 0.0)
+    omega2 = 6 * SIGMA / (DENSITY * equivalent_radius(drop) ** 3)
+    dt = 1e-7
+    drop.step(dt)
+    a = drop.p.v / dt
+    mode = -omega2 * eps * np.column_stack([x[:, 0], -x[:, 1]])
+    assert abs(np.sum(a * mode) / np.sum(mode * mode) - 1.0) < 0.05
+    free = drop.last["free"]
+    t = np.column_stack([-x[:, 1], x[:, 0]]) / np.linalg.norm(x, axis=1)[:, None]
+    at, mt = np.sum(a[free] * t[free], axis=1), np.sum(mode[free] * t[free], axis=1)
+    assert np.sum(at * mt) / np.sum(mt * mt) > 0.8

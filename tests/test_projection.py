@@ -153,7 +153,8 @@ def test_particle_shifting_evens_out_a_disordered_patch(rng):
 
 def test_one_pass_exact_ppe_equals_the_sparse_product():
     from dropsph.neighbours import Boundaries, build_pairs
-    from dropsph.physics.projection import exact_projection_matrix, exact_projection_operator, free_surface
+    from dropsph.physics.projection import (exact_projection_matrix, exact_projection_operator, free_surface,
+                                            free_surface_renormalisation)
 
     l0 = 0.25e-3
     rng = np.random.default_rng(3)
@@ -173,3 +174,31 @@ def test_one_pass_exact_ppe_equals_the_sparse_product():
         A, _, _ = exact_projection_matrix(vol, vol * rho, rho, pairs, free)
         B = exact_projection_operator(vol, vol * rho, rho, pairs, free)
         assert abs(A - B).max() <= 1e-12 * abs(A).max()
+        # with the free-surface rows of G renormalised (not symmetric any more)
+        L = free_surface_renormalisation(vol, pairs, free)
+        A, _, _ = exact_projection_matrix(vol, vol * rho, rho, pairs, free, L)
+        B = exact_projection_operator(vol, vol * rho, rho, pairs, free, L)
+        assert abs(A - B).max() <= 1e-12 * abs(A).max()
+        K = A[~free][:, ~free]
+        assert abs(K - K.T).max() > 1e-3 * abs(K).max()
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_free_surface_renormalisation_makes_the_one_sided_gradient_exact(rng, dim):
+    """On the free surface the support is one-sided: the plain difference gradient of a linear
+    field is about half of it; renormalised it is exact (to round-off) on every free particle."""
+    from dropsph.physics.projection import free_surface_renormalisation, renormalised_rows
+
+    x = lattice.ball(6 * L0, L0, dim) + 0.05 * L0 * rng.standard_normal((len(lattice.ball(6 * L0, L0, dim)), dim))
+    pairs = build_pairs(x, smoothing_length(L0))
+    vol = np.full(len(x), L0**dim)
+    free = free_surface(vol, pairs)
+    slope = np.arange(1.0, dim + 1.0)
+    f = x @ slope
+    grad = pairs.xij * (pairs.dwdr / pairs.r)[:, None]
+    raw = np.stack([np.bincount(pairs.i, weights=vol[pairs.j] * (f[pairs.j] - f[pairs.i]) * grad[:, a], minlength=len(x))
+                    for a in range(dim)], axis=1)
+    fixed = renormalised_rows(raw, free_surface_renormalisation(vol, pairs, free))
+    assert np.allclose(fixed[free], slope, rtol=1e-9)
+    assert np.median(np.linalg.norm(raw[free] - slope, axis=1)) > 0.2 * np.linalg.norm(slope)
+    assert np.array_equal(fixed[~free], raw[~free])  # interior rows untouched

@@ -6,8 +6,9 @@ One step of :meth:`FlowSolver.step`, in this fixed order (Shao & Lo 2003; Koshiz
 2. predictor ``v* = v^n + dt a``, ``x* = x^n + dt v*``;
 3. neighbours at ``x*``; free surface from ``div r``; with a surface tension, the balanced
    continuum surface force at ``x*`` is added to ``v*`` (:mod:`dropsph.physics.capillarity`); PPE (projection source, ``p = 0`` on the
-   free surface; by default the exact discrete projection ``D G p = -D v*/dt``) solved by
-   AMG-preconditioned CG;
+   free surface; by default the exact discrete projection ``D G p = -D v*/dt``) solved by sparse
+   LU or AMG-preconditioned CG; with a surface tension the free-surface rows of ``G`` and of the
+   surface force are renormalised (one-sided supports) and the PPE is solved as non-symmetric;
 4. corrector ``v^{n+1} = v* - dt grad p / rho`` (eq 19), ``x^{n+1} = x^n + dt (v^n + v^{n+1})/2``,
    plus optional particle shifting (:mod:`dropsph.physics.shifting`) of liquid particles;
 5. rigid bodies: each body's particles take the body's rigid velocity (momentum conserving) and
@@ -32,11 +33,12 @@ from .kernels import smoothing_length
 from .neighbours import Boundaries, build_pairs, connected_groups
 from .operators import density_summation
 from .particles import Particles, Phase
-from .physics.capillarity import capillary_time_step, csf_acceleration, surface_curvature
+from .physics.capillarity import capillary_time_step, csf_acceleration, surface_curvature, without_net_force
 from .physics.pairwise import cohesion_acceleration
 from .physics.evaporation import remove_mass
 from .physics.momentum import pressure_acceleration, viscous_acceleration
-from .physics.projection import PressureSolver, divergence, exact_projection_operator, free_surface, ppe_matrix
+from .physics.projection import (PressureSolver, divergence, exact_projection_operator, free_surface,
+                                 free_surface_renormalisation, ppe_matrix, renormalised_rows)
 from .physics.rigid import RigidBodies
 from .physics.shifting import shifting_displacement
 
@@ -152,11 +154,13 @@ class FlowSolver:
         pairs_s = build_pairs(x_star, self.h, self.boundaries, active=active)
         vol = self.flow_mass / p.rho
         free = free_surface(vol, pairs_s, m.free_surface_threshold) | ~active
-        kappa = None
+        kappa = renormal = None
         if m.surface_tension > 0:
             groups = connected_groups(pairs_s, active)  # inactive particles have no pairs: each a group of its own
             kappa = surface_curvature(x_star, np.where(active, vol, 0.0), free & active, pairs_s, groups)
-            a_s = csf_acceleration(m.surface_tension, kappa, free, self.flow_mass, p.rho, pairs_s, groups)
+            if m.ppe == "exact":
+                renormal = free_surface_renormalisation(vol, pairs_s, free & active)
+            a_s = csf_acceleration(m.surface_tension, kappa, free, self.flow_mass, p.rho, pairs_s, groups, renormal)
             v_star = v_star + dt * np.where(moving[:, None], a_s, 0.0)
         div_star = divergence(v_star, vol, pairs_s)
         rhs = div_star / dt
@@ -164,15 +168,20 @@ class FlowSolver:
             rho_star = density_summation(self.flow_mass, pairs_s)
             rhs = rhs + m.relax * (p.rho - rho_star) / (p.rho * dt * dt)
         if m.ppe == "exact":
-            A = exact_projection_operator(vol, self.flow_mass, p.rho, pairs_s, free)
+            A = exact_projection_operator(vol, self.flow_mass, p.rho, pairs_s, free, renormal)
         elif m.ppe == "shao-lo":
             A = ppe_matrix(vol, p.rho, pairs_s, self.eta, free)
         else:
             raise ValueError(f"ppe must be 'exact' or 'shao-lo', got {m.ppe!r}")
         b = np.where(free, 0.0, -vol * rhs)
-        pres = m.solver.solve(A, b, x0=np.where(free, 0.0, self.pressure))
+        pres = m.solver.solve(A, b, x0=np.where(free, 0.0, self.pressure), symmetric=renormal is None)
         pres = np.where(free, 0.0, pres)
-        v_new = v_star + dt * pressure_acceleration(pres, self.flow_mass, p.rho, pairs_s)
+        a_p = renormalised_rows(pressure_acceleration(pres, self.flow_mass, p.rho, pairs_s), renormal)
+        if renormal is not None:
+            # renormalised free-surface rows do not cancel pairwise: the net force of pressure and
+            # surface tension together on each body is taken out (a uniform, divergence-free shift)
+            a_p = without_net_force(a_s + a_p, self.flow_mass, pairs_s, groups) - a_s
+        v_new = v_star + dt * a_p
         v_new = np.where(moving[:, None], v_new, np.where(self.fixed[:, None], 0.0, p.v))
         x_new = p.x + 0.5 * dt * (p.v + v_new)
         if m.shifting > 0:

@@ -16,7 +16,12 @@ with the projection's own operator ("balanced force", Francois et al. 2006):
 of the pressure field ``sigma kappa_i chi`` with ``kappa`` held at the particle's own value.
 For a uniform curvature the projection returns ``p = sigma kappa chi`` and the velocity stays
 zero to solver tolerance, whatever the particles' arrangement; where the curvature varies along
-the surface, the difference drives the capillary flow.  The force is computed at the
+the surface, the difference drives the capillary flow.  A second term (:func:`csf_acceleration`)
+gives the free-surface particles' neighbours the variation of the Laplace pressure along the
+surface, and with the exact projection the free-surface rows of both the force and the
+projection's gradient are renormalised
+(:func:`~dropsph.physics.projection.free_surface_renormalisation`), so that the one-sided support
+of a free-surface particle feels the whole pressure gradient, not half of it.  The force is computed at the
 predicted positions with the projection's neighbours and free-surface set, so the balance holds
 within a step.
 
@@ -51,6 +56,7 @@ from ..kernels import _w, cubic_spline
 from ..neighbours import PairList, connected_groups
 from ..operators import colour_gradient, kernel_sum
 from .momentum import pressure_acceleration
+from .projection import renormalised_rows
 from .surface import smoothed_normals
 
 CAPILLARY_DT = 0.25  # coefficient of the capillary time-step limit (Brackbill et al. 1992)
@@ -195,17 +201,47 @@ def surface_curvature(x, vol, free, pairs: PairList, groups=None) -> np.ndarray:
     return np.where(free, kappa, np.where(present, inside, 0.0))
 
 
-def csf_acceleration(sigma: float, kappa, free, m, rho, pairs: PairList, groups=None) -> np.ndarray:
-    """Balanced continuum surface force as an acceleration (N, dim) [m s^-2] (module docstring):
-    ``sigma kappa_i sum_j m_j (chi_i/rho_i^2 + chi_j/rho_j^2) grad_i W_ij`` with ``chi = ~free``,
-    less its mass-weighted mean over each connected body along the axes without a mirror plane
-    (surface tension is an internal force of the body; for a uniform curvature the mean is zero to
-    round-off); ``sigma`` N/m, ``kappa`` (N,) 1/m, ``m`` kg (per unit depth in 2-D), ``rho`` kg m^-dim;
-    ``groups``: the connected bodies of ``pairs`` (:func:`~dropsph.neighbours.connected_groups`), where the caller has them."""
-    chi = (~np.asarray(free, bool)).astype(float)
-    a = -float(sigma) * np.asarray(kappa, float)[:, None] * pressure_acceleration(chi, m, rho, pairs)
-    # surface tension is internal to each body: take out the net force it would add to one (not
-    # along an axis with a mirror plane, where the images carry the balancing force)
+def csf_acceleration(sigma: float, kappa, free, m, rho, pairs: PairList, groups=None, renormal=None) -> np.ndarray:
+    """Balanced continuum surface force as an acceleration (N, dim) [m s^-2] (module docstring),
+    ``sigma`` N/m, ``kappa`` (N,) 1/m, ``m`` kg (per unit depth in 2-D), ``rho`` kg m^-dim:
+
+        a_i = sigma kappa_i sum_j m_j (chi_i/rho_i^2 + chi_j/rho_j^2) grad_i W_ij
+              - sigma sum_{j free} m_j (kappa_j - kappa_i) / rho_j^2 grad_i W_ij
+
+    with ``chi = ~free``.  The first term is minus the pressure gradient of ``sigma kappa_i chi``;
+    the second (zero for a uniform curvature) restores the variation of the Laplace pressure
+    along the surface that the free-surface particles' ``p = 0`` hides, so that with the
+    projection's pressure ``p`` every particle feels the gradient of the liquid's pressure
+    ``P = p + sigma kappa [free]`` (``P = sigma kappa`` on the surface, Young-Laplace).
+
+    ``renormal`` (:func:`~dropsph.physics.projection.free_surface_renormalisation`): the
+    free-surface rows multiplied by it, as the projection's gradient rows are; the caller then
+    takes out the net force of the surface force and the pressure together.  Without it the
+    force's mass-weighted mean over each connected body (``groups``:
+    :func:`~dropsph.neighbours.connected_groups` of ``pairs``, where the caller has them) is
+    taken out here, along the axes without a mirror plane (surface tension is an internal force
+    of the body; for a uniform curvature the mean is zero to round-off)."""
+    free = np.asarray(free, bool)
+    kappa = np.asarray(kappa, float)
+    m = np.asarray(m, float)
+    rho = np.asarray(rho, float)
+    chi = (~free).astype(float)
+    a = -float(sigma) * kappa[:, None] * pressure_acceleration(chi, m, rho, pairs)
+    i, j = pairs.i, pairs.j
+    grad = pairs.xij * np.where(pairs.r > 0, pairs.dwdr / np.where(pairs.r > 0, pairs.r, 1.0), 0.0)[:, None]
+    c = np.where(free[j], m[j] * (kappa[j] - kappa[i]) / rho[j] ** 2, 0.0)
+    for axis in range(a.shape[1]):
+        a[:, axis] -= float(sigma) * np.bincount(i, weights=c * grad[:, axis], minlength=pairs.n)
+    if renormal is not None:
+        return renormalised_rows(a, renormal)
+    return without_net_force(a, m, pairs, groups)
+
+
+def without_net_force(a, m, pairs: PairList, groups=None) -> np.ndarray:
+    """``a`` (N, dim) [m s^-2] less its mass-weighted mean over each connected body (``groups``
+    as for :func:`csf_acceleration`), except along an axis with a mirror plane, where the images
+    carry the balancing force."""
+    a = np.array(a, float)
     count, body = connected_groups(pairs, np.ones(pairs.n, bool)) if groups is None else groups
     mass = np.bincount(body, weights=m, minlength=count)
     mirrored = {axis for axis, _ in pairs.boundaries.mirror}

@@ -122,19 +122,22 @@ class PressureSolver:
         self.tol, self.maxiter, self.method, self.direct_limit = tol, maxiter, method, direct_limit
         self.iterations, self.residual = 0, 0.0
 
-    def solve(self, A: sp.csr_matrix, b: np.ndarray, x0: np.ndarray | None = None) -> np.ndarray:
+    def solve(self, A: sp.csr_matrix, b: np.ndarray, x0: np.ndarray | None = None, symmetric: bool = True) -> np.ndarray:
+        """``A x = b``; ``symmetric``: whether ``A`` is (the exact PPE with renormalised
+        free-surface rows is not: GMRES instead of CG on the iterative path)."""
         direct = self.method == "direct" or (self.method == "auto" and A.shape[0] <= self.direct_limit)
         if direct:
-            # the PPE matrices are symmetric: symmetric mode with minimum degree on A + A^T is
-            # about 3x faster than SuperLU's default column ordering for the exact PPE
+            # the PPE matrices are structurally symmetric with a dominant diagonal: symmetric
+            # mode (diagonal pivots) with minimum degree on A + A^T is about 3x faster than
+            # SuperLU's default column ordering for the exact PPE
             lu = spla.splu(A.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
                            options={"SymmetricMode": True})
             x = lu.solve(b)
             self.iterations = 0
         else:
-            ml = pyamg.smoothed_aggregation_solver(A, symmetry="symmetric", max_coarse=50)
+            ml = pyamg.smoothed_aggregation_solver(A, symmetry="symmetric" if symmetric else "nonsymmetric", max_coarse=50)
             res: list[float] = []
-            x = ml.solve(b, x0=x0, tol=self.tol, maxiter=self.maxiter, accel="cg", residuals=res)
+            x = ml.solve(b, x0=x0, tol=self.tol, maxiter=self.maxiter, accel="cg" if symmetric else "gmres", residuals=res)
             self.iterations = len(res) - 1
         nb = np.linalg.norm(b)
         self.residual = float(np.linalg.norm(b - A @ x) / nb) if nb > 0 else 0.0
@@ -183,9 +186,11 @@ def _add_entry(col, value, row, mark, acc, cols_out, start, count, fill):
 
 
 @njit(cache=True, parallel=True)
-def _vdg_rows(vol, m, irho2, indptr, j, sign, grad, free, cols_out, vals_out, row_ptr, counts, fill, chunks):
+def _vdg_rows(vol, m, irho2, indptr, j, sign, grad, free, renormal, renormalised, cols_out, vals_out, row_ptr, counts, fill,
+              chunks):
     """Rows of ``A = V D G`` straight from the pairs (the product of :func:`divergence_matrix`
-    and :func:`gradient_matrix` without forming them), in ``chunks`` parallel blocks of rows.
+    and :func:`gradient_matrix` without forming them), in ``chunks`` parallel blocks of rows;
+    with ``renormalised`` the free-surface rows of ``G`` are multiplied by ``renormal[l]``.
     Without ``fill`` only the row lengths are written to ``counts[i + 1]``; with it, row ``i`` is
     written from ``row_ptr[i]``."""
     n = indptr.size - 1
@@ -195,6 +200,7 @@ def _vdg_rows(vol, m, irho2, indptr, j, sign, grad, free, cols_out, vals_out, ro
         mark = np.full(n, -1, np.int64)
         cD = np.empty(dim)
         w = np.empty(dim)
+        wl = np.empty(dim)
         for i in range(chunk * n // chunks, (chunk + 1) * n // chunks):
             count = 0
             if free[i]:
@@ -216,6 +222,14 @@ def _vdg_rows(vol, m, irho2, indptr, j, sign, grad, free, cols_out, vals_out, ro
                     l = i
                     for a in range(dim):
                         w[a] = cD[a]
+                if renormalised and free[l]:
+                    # D's coefficients of v_l times L_l: (L_l^T w) . g
+                    for a in range(dim):
+                        wl[a] = 0.0
+                        for b in range(dim):
+                            wl[a] += renormal[l, b, a] * w[b]
+                    for a in range(dim):
+                        w[a] = wl[a]
                 # times G rows (l, a): -m_c/rho_c^2 grad on column c, -m_c/rho_l^2 grad on column l
                 self_sum = 0.0
                 for k2 in range(indptr[l], indptr[l + 1]):
@@ -237,14 +251,43 @@ def _vdg_rows(vol, m, irho2, indptr, j, sign, grad, free, cols_out, vals_out, ro
             counts[i + 1] = count
 
 
-def exact_projection_operator(vol, m, rho, pairs: PairList, free: np.ndarray) -> sp.csr_matrix:
+def free_surface_renormalisation(vol, pairs: PairList, free: np.ndarray) -> np.ndarray:
+    """Per-particle matrices ``L`` (N, dim, dim): on free-surface particles the inverse of
+    ``M_i = sum_j V_j grad_i W_ij (x_j - x_i)^T`` (Bonet & Lok 1999's gradient correction; the
+    paper's Outlook names kernel renormalisation), the identity elsewhere and where ``M_i`` is
+    near singular (``|det M_i| <= 1e-3``).  ``L_i sum_j V_j (f_j - f_i) grad_i W_ij`` is exact for
+    a linear ``f`` on any support; on a free surface the support is one-sided and ``M_i`` is
+    about half the identity, so without it a free-surface particle feels about half of a
+    pressure gradient.  ``vol`` m^dim; dimensionless."""
+    n, dim = pairs.n, pairs.dim
+    free = np.asarray(free, bool)
+    grad = pairs.xij * np.where(pairs.r > 0, pairs.dwdr / np.where(pairs.r > 0, pairs.r, 1.0), 0.0)[:, None]
+    vg = np.asarray(vol, float)[pairs.j][:, None] * grad
+    mat = np.zeros((n, dim, dim))
+    for a in range(dim):
+        for b in range(dim):
+            mat[:, a, b] = np.bincount(pairs.i, weights=-vg[:, a] * pairs.xij[:, b], minlength=n)
+    out = np.broadcast_to(np.eye(dim), (n, dim, dim)).copy()
+    ok = free & (np.abs(np.linalg.det(mat)) > 1e-3)
+    if np.any(ok):
+        out[ok] = np.linalg.inv(mat[ok])
+    return out
+
+
+def renormalised_rows(a: np.ndarray, renormal: np.ndarray | None) -> np.ndarray:
+    """``a`` (N, dim) with each row multiplied by its particle's ``renormal`` matrix (None: ``a``)."""
+    return a if renormal is None else np.einsum("nab,nb->na", renormal, a)
+
+
+def exact_projection_operator(vol, m, rho, pairs: PairList, free: np.ndarray, renormal=None) -> sp.csr_matrix:
     """The matrix ``A`` of :func:`exact_projection_matrix` assembled in one numba pass over the
     pairs instead of two sparse products (equal to round-off; tests), for the time loop."""
     n = pairs.n
     grad = pairs.xij * np.where(pairs.r > 0, pairs.dwdr / np.where(pairs.r > 0, pairs.r, 1.0), 0.0)[:, None]
     free = np.asarray(free, np.bool_)
+    lmat = np.zeros((1, pairs.dim, pairs.dim)) if renormal is None else np.ascontiguousarray(renormal, float)
     args = (np.asarray(vol, float), np.asarray(m, float), 1.0 / np.asarray(rho, float) ** 2, pairs.indptr, pairs.j,
-            np.ascontiguousarray(pairs.sign, float), np.ascontiguousarray(grad), free)
+            np.ascontiguousarray(pairs.sign, float), np.ascontiguousarray(grad), free, lmat, renormal is not None)
     chunks = max(1, min(numba.get_num_threads() * 4, n))
     counts = np.zeros(n + 1, np.int64)
     _vdg_rows(*args, np.zeros(1, np.int64), np.zeros(1), counts, counts, False, chunks)
@@ -257,14 +300,17 @@ def exact_projection_operator(vol, m, rho, pairs: PairList, free: np.ndarray) ->
     return A
 
 
-def exact_projection_matrix(vol, m, rho, pairs: PairList, free: np.ndarray):
+def exact_projection_matrix(vol, m, rho, pairs: PairList, free: np.ndarray, renormal=None):
     """``A = V D G`` (N, N) and ``D``, ``G``: solving ``A p = -V D v*/dt`` makes the corrected
     velocity divergence-free (in the sense of :func:`divergence`) on every particle that is not
     on the free surface.  For equal densities ``rho G`` is the ``V``-adjoint of ``D`` (eq 19's
     symmetric form; ``G p = -grad p / rho``), so ``A = rho G^T V G`` is symmetric positive semi-definite; free-surface rows and columns
-    become the identity (``p = 0`` there)."""
+    become the identity (``p = 0`` there).  ``renormal`` (:func:`free_surface_renormalisation`):
+    the free-surface rows of ``G`` multiplied by it (``A`` is then not symmetric)."""
     D = divergence_matrix(vol, pairs)
     G = gradient_matrix(m, rho, pairs)
+    if renormal is not None:
+        G = (sp.block_diag(list(np.asarray(renormal, float)), format="csr") @ G).tocsr()
     A = (sp.diags(vol) @ D @ G).tocsr()
     keep = sp.diags((~free).astype(float))
     A = (keep @ A @ keep + sp.diags(free.astype(float))).tocsr()
