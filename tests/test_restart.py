@@ -220,11 +220,11 @@ def test_failed_pressure_solve_stops_the_run(tmp_path, run_cli, monkeypatch):
     calls = {"n": 0}
     solve = PressureSolver.solve
 
-    def failing(self, A, b, x0=None):
+    def failing(self, A, b, x0=None, **kwargs):
         calls["n"] += 1
         if calls["n"] == 5:
             raise RuntimeError("pressure Poisson solve did not converge (relative residual 0.5)")
-        return solve(self, A, b, x0)
+        return solve(self, A, b, x0, **kwargs)
 
     monkeypatch.setattr(PressureSolver, "solve", failing)
     out = tmp_path / "ppe"
