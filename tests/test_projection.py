@@ -202,3 +202,21 @@ def test_free_surface_renormalisation_makes_the_one_sided_gradient_exact(rng, di
     assert np.allclose(fixed[free], slope, rtol=1e-9)
     assert np.median(np.linalg.norm(raw[free] - slope, axis=1)) > 0.2 * np.linalg.norm(slope)
     assert np.array_equal(fixed[~free], raw[~free])  # interior rows untouched
+
+
+@pytest.mark.parametrize("method", ["direct", "amg"])
+def test_pressure_solver_solves_the_renormalised_non_symmetric_ppe(method):
+    """With renormalised free-surface rows the exact PPE is not symmetric: LU and AMG-GMRES
+    (``symmetric=False``) both solve it to tolerance and agree."""
+    from dropsph.physics.projection import exact_projection_operator, free_surface_renormalisation
+
+    p = patch(n=12)
+    pairs = build_pairs(p.x, smoothing_length(L0))
+    free = free_surface(p.volume, pairs)
+    A = exact_projection_operator(p.volume, p.m, p.rho, pairs, free, free_surface_renormalisation(p.volume, pairs, free))
+    b = np.where(free, 0.0, 1.0) * np.abs(A).max()
+    s = PressureSolver(tol=1e-10, method=method)
+    x = s.solve(A, b, symmetric=False)
+    assert s.residual < 1e-9
+    reference = PressureSolver(method="direct").solve(A, b, symmetric=False)
+    assert np.allclose(x, reference, rtol=1e-6, atol=1e-9 * np.abs(reference).max())
