@@ -232,6 +232,10 @@ class PairList:
     def n(self) -> int:
         return self.indptr.size - 1
 
+    def gradients(self) -> np.ndarray:
+        """``grad_i W_ij`` per pair (nnz, dim) [m^-(dim+1)] (zero for coincident particles)."""
+        return self.xij * np.where(self.r > 0, self.dwdr / np.where(self.r > 0, self.r, 1.0), 0.0)[:, None]
+
     def restrict(self, active: np.ndarray) -> "PairList":
         """The pairs whose both ends are ``active`` (N,) bool; rows of inactive particles become empty."""
         keep = active[self.i] & active[self.j]

@@ -228,7 +228,7 @@ def csf_acceleration(sigma: float, kappa, free, m, rho, pairs: PairList, groups=
     chi = (~free).astype(float)
     a = -float(sigma) * kappa[:, None] * pressure_acceleration(chi, m, rho, pairs)
     i, j = pairs.i, pairs.j
-    grad = pairs.xij * np.where(pairs.r > 0, pairs.dwdr / np.where(pairs.r > 0, pairs.r, 1.0), 0.0)[:, None]
+    grad = pairs.gradients()
     c = np.where(free[j], m[j] * (kappa[j] - kappa[i]) / rho[j] ** 2, 0.0)
     for axis in range(a.shape[1]):
         a[:, axis] -= float(sigma) * np.bincount(i, weights=c * grad[:, axis], minlength=pairs.n)

@@ -149,7 +149,7 @@ class PressureSolver:
 def divergence_matrix(vol, pairs: PairList) -> sp.csr_matrix:
     """Sparse ``D`` (N, N*dim) with ``(D v.ravel())_i = div v_i`` of :func:`divergence`."""
     n, dim = pairs.n, pairs.dim
-    grad = pairs.xij * np.where(pairs.r > 0, pairs.dwdr / np.where(pairs.r > 0, pairs.r, 1.0), 0.0)[:, None]
+    grad = pairs.gradients()
     vj = vol[pairs.j][:, None] * grad
     rows = np.repeat(pairs.i, dim)
     cols_j = (pairs.j[:, None] * dim + np.arange(dim)).ravel()
@@ -161,7 +161,7 @@ def divergence_matrix(vol, pairs: PairList) -> sp.csr_matrix:
 def gradient_matrix(m, rho, pairs: PairList) -> sp.csr_matrix:
     """Sparse ``G`` (N*dim, N) with ``(G p).reshape(N, dim)`` equal to :func:`~dropsph.physics.momentum.pressure_acceleration`."""
     n, dim = pairs.n, pairs.dim
-    grad = pairs.xij * np.where(pairs.r > 0, pairs.dwdr / np.where(pairs.r > 0, pairs.r, 1.0), 0.0)[:, None]
+    grad = pairs.gradients()
     mj = m[pairs.j][:, None]
     rows = (pairs.i[:, None] * dim + np.arange(dim)).ravel()
     data_j = (-mj / rho[pairs.j][:, None] ** 2 * grad).ravel()
@@ -261,7 +261,7 @@ def free_surface_renormalisation(vol, pairs: PairList, free: np.ndarray) -> np.n
     pressure gradient.  ``vol`` m^dim; dimensionless."""
     n, dim = pairs.n, pairs.dim
     free = np.asarray(free, bool)
-    grad = pairs.xij * np.where(pairs.r > 0, pairs.dwdr / np.where(pairs.r > 0, pairs.r, 1.0), 0.0)[:, None]
+    grad = pairs.gradients()
     vg = np.asarray(vol, float)[pairs.j][:, None] * grad
     mat = np.zeros((n, dim, dim))
     for a in range(dim):
@@ -283,7 +283,7 @@ def exact_projection_operator(vol, m, rho, pairs: PairList, free: np.ndarray, re
     """The matrix ``A`` of :func:`exact_projection_matrix` assembled in one numba pass over the
     pairs instead of two sparse products (equal to round-off; tests), for the time loop."""
     n = pairs.n
-    grad = pairs.xij * np.where(pairs.r > 0, pairs.dwdr / np.where(pairs.r > 0, pairs.r, 1.0), 0.0)[:, None]
+    grad = pairs.gradients()
     free = np.asarray(free, np.bool_)
     lmat = np.zeros((1, pairs.dim, pairs.dim)) if renormal is None else np.ascontiguousarray(renormal, float)
     args = (np.asarray(vol, float), np.asarray(m, float), 1.0 / np.asarray(rho, float) ** 2, pairs.indptr, pairs.j,

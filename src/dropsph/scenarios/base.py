@@ -60,6 +60,13 @@ class CaseJob(Job):
         self.case = case
 
 
+def check_radius_spacings(case: Case, what: str, low: float = 4.0, high: float = 100.0) -> None:
+    """Refuse a ``geometry.radius_m`` outside ``low``-``high`` spacings (``geometry.spacing_m``)."""
+    n = case.geometry.radius_m / case.geometry.spacing_m
+    if not low <= n <= high:
+        raise ValueError(f"geometry.radius_m: {what} needs {low:g}-{high:g} spacings per radius (got {n:.3g})")
+
+
 class Scenario:
     """One case kind (see the module docstring).  Subclasses set the class attributes and
     implement :meth:`job` or :meth:`solve`; :meth:`check` raises ``ValueError("key: message")``."""

@@ -32,7 +32,7 @@ from ..neighbours import Boundaries
 from ..particles import Particles, Phase
 from ..physics.capillarity import laplace_time
 from ..properties import water_surface_tension
-from .base import ALL, CaseJob, Scenario
+from .base import ALL, CaseJob, Scenario, check_radius_spacings
 
 
 def liquid_drop(x: np.ndarray, sigma: float = 0.072, viscosity: float = 0.05, spacing: float = 0.25e-3,
@@ -157,10 +157,7 @@ class CapillaryDrop(Scenario):
 
     def check(self, case):
         super().check(case)
-        g = case.geometry
-        n = g.radius_m / g.spacing_m
-        if not 4 <= n <= 100:
-            raise ValueError(f"geometry.radius_m: a capillary drop needs 4-100 spacings per radius (got {n:.3g})")
+        check_radius_spacings(case, "a capillary drop")
 
     def job(self, case):
         return CapillaryDropJob(case)

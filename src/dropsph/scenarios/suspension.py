@@ -39,7 +39,7 @@ from ..physics.capillarity import capillary_numbers
 from ..physics.evaporation import ScaledEvaporation, scaled_flux
 from ..physics.pairwise import strength_table
 from ..physics.surface import surface_areas
-from .base import ALL, CaseJob, Scenario
+from .base import ALL, CaseJob, Scenario, check_radius_spacings
 
 MORPHOLOGY_KEYS = ("liquid_mass_fraction", "porosity", "mean_pore_size_m", "solid_cluster_count", "mean_cluster_size",
                    "largest_cluster", "surface_solid_fraction", "first_period_end_s")
@@ -240,10 +240,8 @@ class Suspension(Scenario):
 
     def check(self, case):
         super().check(case)
+        check_radius_spacings(case, "a suspension")
         g = case.geometry
-        n = g.radius_m / g.spacing_m
-        if not 4 <= n <= 100:
-            raise ValueError(f"geometry.radius_m: a suspension needs 4-100 spacings per radius (got {n:.3g})")
         if g.solid_pitch_spacings < g.solid_diameter_spacings:
             raise ValueError("geometry.solid_pitch_spacings: must be at least geometry.solid_diameter_spacings")
 
