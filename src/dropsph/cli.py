@@ -73,14 +73,15 @@ def _cmd_sweep(args) -> int:
 
 
 def _cmd_validate(args) -> int:
-    from .validation import validate_fig1, validate_suspension
+    from .validation import check_line, validate_fig1, validate_suspension
 
     if args.which == "suspension":
         args.out = args.out or "results/validate-suspension"
         record = validate_suspension(args.out, progress=not args.quiet and sys.stderr.isatty(), overrides=args.set or [])
         for c in record["checks"]:
-            print(f"{'PASS' if c['passed'] else 'FAIL'}  {c['name']:75s} {c['measured']:.4g} {c['relation']} {c['against']:.4g}")
-        print(f"figure: {record['figure']}")
+            print(check_line(c))
+        if "figure" in record:
+            print(f"figure: {record['figure']}")
         print(f"record: {Path(args.out) / 'validation.json'}")
         return 0 if record["passed"] else 1
     if args.which == "capillarity":

@@ -143,21 +143,70 @@ def suspension_checks(results: dict, stage: float = 0.25) -> list[dict]:
     return checks
 
 
+PERTURBED = ("suspension-small-weak", "flow.liquid_solid", 0.9 * 1.001)  # a 0.1 % change of one input
+
+
+def robustness_check(name: str, summary: dict | None, t_end: float, failure: str | None = None) -> dict:
+    """A run finished its ``run.t_end_s`` without a numerical failure and no condensed particle ever
+    left the droplet (``detached_particles_max`` 0); ``failure``: the message of a run that stopped."""
+    label = f"{name}: finishes without a numerical failure or a detached particle (most detached)"
+    if failure is not None:
+        return {"name": label, "measured": None, "relation": "==", "against": 0, "passed": False, "reason": failure}
+    detached = int(summary["detached_particles_max"])
+    finished = float(summary["t_end_s"]) >= t_end * (1.0 - 1e-9)
+    check = {"name": label, "measured": detached, "relation": "==", "against": 0, "t_end_s": float(summary["t_end_s"]),
+             "passed": bool(finished and detached == 0)}
+    if not finished:
+        check["reason"] = f"stopped at t = {summary['t_end_s']:g} s of {t_end:g} s"
+    return check
+
+
+def check_line(c: dict) -> str:
+    """One line of a suspension check: PASS/FAIL, name, measured, relation, reference (or the reason)."""
+    head = f"{'PASS' if c['passed'] else 'FAIL'}  {c['name']:75s}"
+    if c.get("measured") is None:
+        return f"{head} {c.get('reason', 'not measured')}"
+    text = f"{head} {c['measured']:.4g} {c['relation']} {c['against']:.4g}"
+    return f"{text}  ({c['reason']})" if c.get("reason") else text
+
+
 def validate_suspension(out: str | Path, progress: bool = False, overrides=()) -> dict:
     """Run the four suspension cases, draw the Figure 2/3 rows and check the paper's claims
-    (:func:`suspension_checks`); writes ``validation.json`` and ``suspension.png`` into ``out``."""
+    (:func:`suspension_checks`); then the robustness of each run and of ``suspension-small-weak``
+    with ``flow.liquid_solid`` changed by 0.1 % (:func:`robustness_check`: it finishes without a
+    numerical failure or a particle leaving the droplet).  Writes ``validation.json`` (removed at
+    the start, written when every run has ended), ``suspension.png`` and ``suspension-drying.png``
+    into ``out``."""
+    from .loop import NumericalFailure
     from .plotting import suspension_history_figure, suspension_snapshots_figure
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    results = {name: run_case(builtin_case(name, overrides), out / name, progress=progress, force=True)
-               for name in SUSPENSION}
+    (out / "validation.json").unlink(missing_ok=True)
+    base, key, value = PERTURBED
+    runs = {name: (name, list(overrides)) for name in SUSPENSION}
+    runs[f"{base}-perturbed"] = (base, list(overrides) + [f"{key}={value!r}"])
+    results, robustness = {}, []
+    for label, (name, sets) in runs.items():
+        case = builtin_case(name, sets)
+        try:
+            results[label] = run_case(case, out / label, progress=progress, force=True)
+            robustness.append(robustness_check(label, results[label].summary, case.run.t_end_s))
+        except NumericalFailure as err:
+            robustness.append(robustness_check(label, None, case.run.t_end_s, str(err).splitlines()[0]))
+    missing = [n for n in SUSPENSION if n not in results]
+    if missing:
+        checks = [{"name": "the paper's claims on Figures 2 and 3", "measured": None, "relation": "", "against": None,
+                   "passed": False, "reason": f"no result of {', '.join(missing)}"}]
+        record = {"checks": checks + robustness, "passed": False}
+        write_json(out / "validation.json", record)
+        return record
     suspension_snapshots_figure({n: out / n / "snapshots.h5" for n in SUSPENSION}, out / "suspension.png")
     suspension_history_figure({n: results[n].history for n in SUSPENSION}, out / "suspension-drying.png")
-    checks = suspension_checks(results)
+    checks = suspension_checks(results) + robustness
     keys = ("liquid_mass_fraction", "porosity", "mean_pore_size_m", "solid_cluster_count", "mean_cluster_size",
             "surface_solid_fraction", "first_period_end_s", "wall_s")
     record = {"checks": checks, "passed": all(c["passed"] for c in checks), "figure": str(out / "suspension.png"),
-              "summaries": {n: {k: results[n].summary.get(k) for k in keys} for n in SUSPENSION}}
+              "summaries": {n: {k: results[n].summary.get(k) for k in keys} for n in results}}
     write_json(out / "validation.json", record)
     return record
