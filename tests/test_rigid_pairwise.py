@@ -74,3 +74,17 @@ def test_rigid_motion_keeps_distances_over_10000_steps(rng, dim):
     L_end = np.sum((m * cross(x - X, v).T).T, axis=0)
     assert np.allclose(L_end, L_start, rtol=1e-10, atol=1e-10 * np.abs(L_start).max())
     assert np.allclose(np.sum(m[:, None] * v, axis=0), m.sum() * V[0])
+
+
+def test_body_members_are_each_bodys_particles_in_order(rng):
+    """The per-body index lists that the rigid-body loops use equal the masks they replace, for
+    bodies whose particles are scattered through the arrays and a body of one particle."""
+    body = rng.integers(-1, 5, size=200)
+    body[17] = 5  # a body of one particle
+    x = rng.normal(size=(200, 2))
+    bodies = RigidBodies.from_particles(x, np.ones(200), body)
+    members = bodies.members()
+    assert len(members) == 6
+    for b, sel in enumerate(members):
+        assert np.array_equal(sel, np.flatnonzero(body == b))
+    assert bodies.members() is members  # computed once

@@ -48,6 +48,16 @@ class RigidBodies:
     def count(self) -> int:
         return self.X.shape[0]
 
+    def members(self) -> list[np.ndarray]:
+        """Each body's particle indices, ascending (computed once: bodies keep their particles)."""
+        cached = self.__dict__.get("_members")
+        if cached is None or len(cached) != self.count:
+            order = np.argsort(self.body, kind="stable")
+            bounds = np.searchsorted(self.body[order], np.arange(self.count + 1))
+            cached = [order[bounds[b]:bounds[b + 1]] for b in range(self.count)]
+            self.__dict__["_members"] = cached
+        return cached
+
     def rigid_velocities(self, x, v, m):
         """Body velocities ``V`` (B, dim) and angular velocities ``omega`` (B,) in 2-D or (B, 3) in
         3-D from the particles' momenta; returns ``(V, omega, v_rigid)`` with the particle velocities
@@ -56,8 +66,7 @@ class RigidBodies:
         v_new = v.copy()
         V = np.zeros((self.count, dim))
         omega = np.zeros(self.count) if dim == 2 else np.zeros((self.count, 3))
-        for b in range(self.count):
-            sel = np.flatnonzero(self.body == b)
+        for b, sel in enumerate(self.members()):
             mb = m[sel]
             M = mb.sum()
             X = np.sum(mb[:, None] * x[sel], axis=0) / M
@@ -81,10 +90,9 @@ class RigidBodies:
         velocities ``V + omega x (x - X)`` at them for body particles (others unchanged)."""
         dim = x.shape[1]
         x_new, v_new = x.copy(), v.copy()
-        for b in range(self.count):
+        for b, sel in enumerate(self.members()):
             self.X[b] = self.X[b] + V[b] * dt
             self.R[b] = _rotation(omega[b] * dt, dim) @ self.R[b]
-            sel = self.body == b
             rel = self.offsets[sel] @ self.R[b].T
             x_new[sel] = self.X[b] + rel
             if dim == 2:
@@ -112,6 +120,7 @@ class RigidBodies:
         mass = np.bincount(self.body[self.body >= 0], weights=m[self.body >= 0], minlength=self.count)
         inv = np.where(mass > 0, 1.0 / np.where(mass > 0, mass, 1.0), 0.0)
         x, v = x.copy(), v.copy()
+        members = self.members()
         for _ in range(iterations):
             pairs = cKDTree(x[idx]).query_pairs(contact, output_type="ndarray")
             if pairs.size == 0:
@@ -144,7 +153,7 @@ class RigidBodies:
                 for body_id, w, sign in ((ia, wa, 1.0), (ib, wb, -1.0)):
                     if body_id < 0:
                         continue
-                    sel = self.body == body_id
+                    sel = members[body_id]
                     x[sel] += sign * w * shift * n
                     self.X[body_id] += sign * w * shift * n
                     v[sel] += sign * w * impulse * n
