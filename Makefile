@@ -34,6 +34,7 @@ bench: $(STAMP)
 	$(PY) benchmarks/porous_layer.py
 	$(PY) benchmarks/driver_overhead.py
 	$(PY) benchmarks/startup.py
+	$(PY) benchmarks/scaling.py
 
 clean:
 	rm -rf $(VENV) runs results .pytest_cache
