@@ -220,3 +220,31 @@ def test_pressure_solver_solves_the_renormalised_non_symmetric_ppe(method):
     assert s.residual < 1e-9
     reference = PressureSolver(method="direct").solve(A, b, symmetric=False)
     assert np.allclose(x, reference, rtol=1e-6, atol=1e-9 * np.abs(reference).max())
+
+
+def test_the_step_reuses_the_time_step_limits_accelerations_only_for_the_same_state(rng):
+    """``stable_dt`` and the step after it share one evaluation of the forces; the step equals one
+    computed afresh, and a changed viscosity or velocity is not served from the kept result."""
+    from dropsph.physics.pairwise import strength_table
+
+    def solver():
+        p = patch(n=12, noise=0.05, rng=np.random.default_rng(3))
+        p.v = swirl(p.x, n=12)
+        return FlowSolver(p, FlowModels(viscosity=1e-3, cohesion=strength_table(50 * L0)))
+
+    kept, fresh = solver(), solver()
+    for _ in range(3):
+        dt = kept.stable_dt()
+        assert dt == fresh.stable_dt()
+        fresh._acc_cache = None  # the step computes its forces again
+        kept.step(dt)
+        fresh.step(dt)
+        assert np.array_equal(kept.p.x, fresh.p.x) and np.array_equal(kept.p.v, fresh.p.v)
+    pairs = kept.pairs()
+    a = kept.accelerations(pairs)
+    kept.models.viscosity = 2e-3
+    assert not np.array_equal(kept.accelerations(pairs), a)
+    kept.models.viscosity = 1e-3
+    assert np.array_equal(kept.accelerations(pairs), a)
+    kept.p.v = kept.p.v * 1.5
+    assert not np.array_equal(kept.accelerations(pairs), a)

@@ -108,12 +108,13 @@ class FlowSolver:
         self.bodies = RigidBodies.from_particles(particles.x, particles.m, particles.body) if np.any(in_body) else None
         self.last = {}
         self._pairs_cache = None
+        self._acc_cache = None
 
     def __getstate__(self):
         """Checkpoint state: everything but the kept neighbour list and the last step's
         diagnostics (rebuilt when needed; the search is deterministic)."""
         state = self.__dict__.copy()
-        state["_pairs_cache"], state["last"] = None, {}
+        state["_pairs_cache"], state["_acc_cache"], state["last"] = None, None, {}
         return state
 
     def pairs_at(self, x, active):
@@ -136,6 +137,19 @@ class FlowSolver:
         return self.pairs_at(self.p.x, self.active())
 
     def accelerations(self, pairs) -> np.ndarray:
+        """Viscosity (eq 20), body force and pair forces (eq 22) at the current state (N, dim)
+        [m s^-2].  The last result is kept: :meth:`stable_dt` and the step that follows it ask
+        for the same state (same pair list, velocities and settings)."""
+        p, m = self.p, self.models
+        key = (m.viscosity, tuple(m.body_force), None if m.cohesion is None else np.asarray(m.cohesion).tobytes())
+        c = self.__dict__.get("_acc_cache")
+        if c is not None and c[0] is pairs and c[1] == key and np.array_equal(c[2], p.v) and np.array_equal(c[3], p.phase):
+            return c[4].copy()
+        a = self._accelerations(pairs)
+        self._acc_cache = (pairs, key, p.v.copy(), p.phase.copy(), a.copy())
+        return a
+
+    def _accelerations(self, pairs) -> np.ndarray:
         p, m = self.p, self.models
         a = viscous_acceleration(p.v, self.flow_mass, p.rho, m.viscosity, pairs, self.eta)
         if len(m.body_force):
