@@ -18,13 +18,17 @@ run: $(STAMP)
 test: $(STAMP)
 	$(PY) -m pytest -q
 
+# every validation runs; the target fails when any of them or the marked tests fail (each
+# validation removes its record when it starts, so a failed run leaves none to pass on)
 validate: $(STAMP)
-	$(VENV)/bin/dropsph validate fig1 --out results/validate-fig1 --resolutions 7,10,14
-	-$(VENV)/bin/dropsph validate suspension --out results/validate-suspension
-	-$(VENV)/bin/dropsph validate capillarity --out results/validate-capillarity
+	@status=0; \
+	$(VENV)/bin/dropsph validate fig1 --out results/validate-fig1 --resolutions 7,10,14 || status=1; \
+	$(VENV)/bin/dropsph validate suspension --out results/validate-suspension || status=1; \
+	$(VENV)/bin/dropsph validate capillarity --out results/validate-capillarity || status=1; \
 	DROPSPH_VALIDATION_RECORD=results/validate-fig1/validation.json \
 	DROPSPH_SUSPENSION_RECORD=results/validate-suspension/validation.json \
-	DROPSPH_CAPILLARITY_RECORD=results/validate-capillarity/validation.json $(PY) -m pytest -q -m validation
+	DROPSPH_CAPILLARITY_RECORD=results/validate-capillarity/validation.json $(PY) -m pytest -q -m validation || status=1; \
+	exit $$status
 
 bench: $(STAMP)
 	$(PY) benchmarks/fig1.py

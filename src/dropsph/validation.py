@@ -57,13 +57,15 @@ def _resolution_override(name: str, level: float) -> str:
 
 
 def validate_fig1(out: str | Path, resolutions: list[float] | None = None, progress: bool = False, overrides=()) -> dict:
-    """Run the three Figure 1 cases in SPH and 1-D, write the figure and ``validation.json``.
+    """Run the three Figure 1 cases in SPH and 1-D, write the figure and ``validation.json``
+    (removed at the start, written when every run has ended).
 
     ``resolutions``: extra SPH resolutions (particles per radius; for the basin the spacing is
     scaled alike, 10 = 0.25 mm).  Returns the validation record.
     """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
+    (out / "validation.json").unlink(missing_ok=True)  # a run that fails leaves no record
     checks, reported, results, study = [], {}, {}, {}
     for name in FIG1:
         case = builtin_case(name, overrides)
