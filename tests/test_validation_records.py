@@ -64,3 +64,40 @@ def test_a_validation_that_fails_leaves_no_old_record(which, tmp_path, monkeypat
     with pytest.raises(RuntimeError, match="stopped"):
         run(tmp_path)
     assert not record.exists()
+
+
+def _fake_results(lowest_small_strong: float):
+    """Four suspension results with hand-made histories and summaries (the claims' inputs)."""
+    from types import SimpleNamespace
+
+    from dropsph.validation import SUSPENSION
+
+    def run(clusters, size, porosity, pore, crust, lowest):
+        fractions = [1.0, 0.8, 0.6, 0.5, lowest] if lowest <= 0.5 else [1.0, 0.8, lowest]
+        rows = [{"t_s": 0.5 * k, "liquid_mass_fraction": f, "normalised_drying_rate": 1.0 if k < 2 else 0.3,
+                 "surface_solid_fraction": crust} for k, f in enumerate(fractions)]
+        summary = {"solid_cluster_count": clusters, "mean_cluster_size": size, "porosity": porosity,
+                   "mean_pore_size_m": pore}
+        return SimpleNamespace(history=rows, summary=summary)
+
+    ls, lw, ss, sw = SUSPENSION
+    return {ls: run(18, 1.2, 0.56, 8e-4, 0.3, 0.3), lw: run(9, 2.3, 0.59, 9e-4, 0.3, 0.3),
+            ss: run(31, 2.0, 0.5, 5e-4, 0.45, lowest_small_strong), sw: run(3, 20.0, 0.5, 5e-4, 0.55, 0.37)}
+
+
+def test_the_claims_compare_the_runs_as_recorded():
+    from dropsph.validation import suspension_checks
+
+    checks = suspension_checks(_fake_results(0.3))
+    assert len(checks) == 11 and all(c["passed"] for c in checks), [c for c in checks if not c["passed"]]
+
+
+def test_a_stage_that_a_run_never_reached_fails_the_claim_with_that_reason():
+    from dropsph.validation import _at_liquid_fraction, suspension_checks
+
+    rows = [{"liquid_mass_fraction": f, "x": k} for k, f in enumerate((1.0, 0.7, 0.55))]
+    assert _at_liquid_fraction(rows, "x", 0.6) == 2.0
+    assert _at_liquid_fraction(rows, "x", 0.5) is None  # not the last row
+    crust = [c for c in suspension_checks(_fake_results(0.62)) if "partial crust" in c["name"]][0]
+    assert not crust["passed"]
+    assert crust["reason"] == "suspension-small-strong never reached liquid fraction 0.5 (lowest 0.62)"

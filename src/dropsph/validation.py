@@ -97,39 +97,42 @@ def validate_fig1(out: str | Path, resolutions: list[float] | None = None, progr
 SUSPENSION = ("suspension-large-strong", "suspension-large-weak", "suspension-small-strong", "suspension-small-weak")
 
 
-def _at_liquid_fraction(rows: list[dict], key: str, fraction: float) -> float:
-    """``key`` of the first history row whose liquid mass fraction is at or below ``fraction``
-    (the last row if none is), so that runs drying at different rates compare at equal stages."""
+def _at_liquid_fraction(rows: list[dict], key: str, fraction: float) -> float | None:
+    """``key`` of the first history row whose liquid mass fraction is at or below ``fraction``, so
+    that runs drying at different rates compare at equal stages; None if the run never got there."""
     for r in rows:
         if r["liquid_mass_fraction"] <= fraction:
             return float(r[key])
-    return float(rows[-1][key])
+    return None
 
 
-def suspension_checks(results: dict, stage: float = 0.25) -> list[dict]:
+def suspension_checks(results: dict, stage: float = 0.5) -> list[dict]:
     """The paper's claims on Figures 2 and 3 as comparisons of measured numbers.
 
-    ``results[case] = RunResult``.  Clusters and the surface coverage are compared when a run's
-    liquid has fallen to ``stage`` of its initial mass; porosity and pore size at the end."""
-    def val(case, key):
-        return _at_liquid_fraction(results[case].history, key, stage)
-
+    ``results[case] = RunResult``.  Clusters, porosity and pore size are compared at the end of
+    the runs (2 s, the paper's last row; none of the four dries below 28 % of its liquid by then),
+    the surface coverage when a run's liquid has fallen to ``stage`` of its initial mass; a run
+    that never got there fails the claim with that reason."""
     def final(case, key):
         return float(results[case].summary[key])
 
     ls, lw, ss, sw = SUSPENSION
     checks = []
 
-    def add(name, a, b, relation):
+    def add(name, a, b, relation, reason=None):
+        if a is None or b is None:
+            checks.append({"name": name, "measured": a, "against": b, "relation": relation, "passed": False,
+                           "reason": reason})
+            return
         passed = a > b if relation == ">" else a < b
         checks.append({"name": name, "measured": a, "against": b, "relation": relation, "passed": bool(passed)})
 
     for strong, weak in ((ls, lw), (ss, sw)):
         size = strong.split("-")[1]
-        add(f"{size} solids: strong attraction keeps more clusters (count, liquid at {stage:g})",
-            val(strong, "solid_cluster_count"), val(weak, "solid_cluster_count"), ">")
-        add(f"{size} solids: strong attraction keeps smaller clusters (mean size, liquid at {stage:g})",
-            val(strong, "mean_cluster_size"), val(weak, "mean_cluster_size"), "<")
+        add(f"{size} solids: strong attraction keeps more clusters (count, at the end)",
+            final(strong, "solid_cluster_count"), final(weak, "solid_cluster_count"), ">")
+        add(f"{size} solids: strong attraction keeps smaller clusters (mean size, at the end)",
+            final(strong, "mean_cluster_size"), final(weak, "mean_cluster_size"), "<")
     add("large solids: strong attraction gives the denser product (final porosity)",
         final(ls, "porosity"), final(lw, "porosity"), "<")
     add("large solids: weak attraction gives the larger pores (final mean pore size)",
@@ -139,9 +142,11 @@ def suspension_checks(results: dict, stage: float = 0.25) -> list[dict]:
         early = max(r["normalised_drying_rate"] for r in rows if 0 < r["t_s"] <= 0.5)
         add(f"{case}: the drying rate falls as solids cover the surface (final / first-period normalised rate)",
             rows[-1]["normalised_drying_rate"] / early, 0.5, "<")
-    add(f"small solids, weak attraction: a partial crust (surface solid fraction, liquid at {2 * stage:g})",
-        _at_liquid_fraction(results[sw].history, "surface_solid_fraction", 2 * stage),
-        _at_liquid_fraction(results[ss].history, "surface_solid_fraction", 2 * stage), ">")
+    crust = {c: _at_liquid_fraction(results[c].history, "surface_solid_fraction", stage) for c in (sw, ss)}
+    short = [f"{c} never reached liquid fraction {stage:g} (lowest "
+             f"{min(r['liquid_mass_fraction'] for r in results[c].history):.3g})" for c in (sw, ss) if crust[c] is None]
+    add(f"small solids, weak attraction: a partial crust (surface solid fraction, liquid at {stage:g})",
+        crust[sw], crust[ss], ">", "; ".join(short) or None)
     return checks
 
 
