@@ -19,7 +19,7 @@ pytestmark = pytest.mark.validation
 def test_suspension_claims_of_the_paper(tmp_path):
     path = os.environ.get("DROPSPH_SUSPENSION_RECORD")
     record = json.loads(Path(path).read_text()) if path else validate_suspension(tmp_path)
-    assert len(record["checks"]) == 16  # 11 claims, 5 runs that must finish with no particle detached
+    assert len(record["checks"]) == 14  # 9 distinct claims, 5 runs that must finish with no particle detached
     robust = [c for c in record["checks"] if "finishes without a numerical failure" in c["name"]]
     assert len(robust) == 5 and any("perturbed" in c["name"] for c in robust)
     failed = [c for c in record["checks"] if not c["passed"]]

@@ -89,7 +89,8 @@ def test_the_claims_compare_the_runs_as_recorded():
     from dropsph.validation import suspension_checks
 
     checks = suspension_checks(_fake_results(0.3))
-    assert len(checks) == 11 and all(c["passed"] for c in checks), [c for c in checks if not c["passed"]]
+    assert len(checks) == 9 and all(c["passed"] for c in checks), [c for c in checks if not c["passed"]]
+    assert not any("mean size" in c["name"] for c in checks)  # implied by the cluster count
 
 
 def test_a_stage_that_a_run_never_reached_fails_the_claim_with_that_reason():

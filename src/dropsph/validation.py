@@ -128,11 +128,11 @@ def suspension_checks(results: dict, stage: float = 0.5) -> list[dict]:
         checks.append({"name": name, "measured": a, "against": b, "relation": relation, "passed": bool(passed)})
 
     for strong, weak in ((ls, lw), (ss, sw)):
+        # "smaller clusters" is the same claim: both runs have the same bodies, and the mean
+        # cluster size is their number over the cluster count
         size = strong.split("-")[1]
-        add(f"{size} solids: strong attraction keeps more clusters (count, at the end)",
+        add(f"{size} solids: strong attraction keeps more (so smaller) clusters (count, at the end)",
             final(strong, "solid_cluster_count"), final(weak, "solid_cluster_count"), ">")
-        add(f"{size} solids: strong attraction keeps smaller clusters (mean size, at the end)",
-            final(strong, "mean_cluster_size"), final(weak, "mean_cluster_size"), "<")
     add("large solids: strong attraction gives the denser product (final porosity)",
         final(ls, "porosity"), final(lw, "porosity"), "<")
     add("large solids: weak attraction gives the larger pores (final mean pore size)",
