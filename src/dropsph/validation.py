@@ -120,12 +120,10 @@ def suspension_checks(results: dict, stage: float = 0.5) -> list[dict]:
     checks = []
 
     def add(name, a, b, relation, reason=None):
-        if a is None or b is None:
-            checks.append({"name": name, "measured": a, "against": b, "relation": relation, "passed": False,
-                           "reason": reason})
-            return
-        passed = a > b if relation == ">" else a < b
-        checks.append({"name": name, "measured": a, "against": b, "relation": relation, "passed": bool(passed)})
+        measured = a is not None and b is not None
+        passed = measured and (a > b if relation == ">" else a < b)
+        check = {"name": name, "measured": a, "against": b, "relation": relation, "passed": bool(passed)}
+        checks.append(check if measured else {**check, "reason": reason})
 
     for strong, weak in ((ls, lw), (ss, sw)):
         # "smaller clusters" is the same claim: both runs have the same bodies, and the mean
