@@ -10,13 +10,14 @@ memory) for ``--warm`` steps that are not timed (compilation) and ``--steps`` th
 ``us_per_particle_step`` by phase (``neighbours``: pair searches; ``forces``: viscosity, body
 force and pair forces; ``ppe_assembly``: the exact operator ``V D G``; ``ppe_solve``; ``rigid``:
 the rigid-body projection, motion and contacts; ``rest``: everything else), the solver's
-``method`` and ``iterations`` (median over the timed steps; 0 for the direct solve) and
+``method`` (the path of :class:`~dropsph.physics.projection.PressureSolver` the solves took),
+its ``tol`` and ``iterations`` (median over the timed steps; 0 for the direct solve) and
 ``peak_rss_MB``.
 
     python benchmarks/scaling.py [--dim 2] [--sizes 1000,4000,16000] [--steps 3] [--warm 1]
 
-The default sizes stop at 16k (a 2-D step at 64k takes about 45 s today); pass
-``--sizes 1000,4000,16000,64000,256000`` for the whole table.
+The default sizes stop at 64k (a 2-D step there takes about 3.5 s); pass
+``--sizes 1000,4000,16000,64000,256000`` for the whole table (the 256k size needs about 3.2 GB).
 """
 
 from __future__ import annotations
@@ -87,22 +88,21 @@ def measure(dim: int, particles: int, steps: int, warm: int) -> dict:
     _timed(projection.PressureSolver, "solve", "ppe_solve", spent)
     for name in ("rigid_velocities", "advance", "resolve_contacts"):
         _timed(rigid.RigidBodies, name, "rigid", spent)
-    iterations = []
+    iterations, used = [], set()
     total = 0.0
     for _ in range(steps):
         t0 = time.perf_counter()  # a step with its time-step limit (whose forces and search count)
         solver.step(min(dt_max, solver.stable_dt()))
         total += time.perf_counter() - t0
         iterations.append(solver.models.solver.iterations)
+        used.add(solver.models.solver.used)
     n = solver.p.n
     scale = 1e6 / (n * steps)
     out = {k: v * scale for k, v in spent.items()}
     out["rest"] = (total - sum(spent.values())) * scale
-    solver_cfg = solver.models.solver
-    direct = solver_cfg.method == "direct" or (solver_cfg.method == "auto" and n <= solver_cfg.direct_limit)
     return {"benchmark": "scaling", "dim": dim, "particles": n, "bodies": 0 if solver.bodies is None else solver.bodies.count,
             "steps": steps, "s_per_step": total / steps, "us_per_particle_step": out,
-            "method": "direct" if direct else "amg", "iterations": statistics.median(iterations),
+            "method": "+".join(sorted(used)), "tol": solver.models.tol, "iterations": statistics.median(iterations),
             "peak_rss_MB": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0}
 
 
@@ -117,7 +117,7 @@ def main() -> None:
     if args.one is not None:
         print(json.dumps(measure(args.dim, args.one, args.steps, args.warm)), flush=True)
         return
-    sizes = args.sizes or ("1000,4000,16000" if args.dim == 2 else "10000,30000")
+    sizes = args.sizes or ("1000,4000,16000,64000" if args.dim == 2 else "10000,30000")
     for size in (int(s) for s in sizes.split(",")):
         cmd = [sys.executable, __file__, "--dim", str(args.dim), "--one", str(size), "--steps", str(args.steps),
                "--warm", str(args.warm)]

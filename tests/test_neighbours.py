@@ -74,3 +74,59 @@ def test_inactive_particles_leave_every_pair(rng):
     p = build_pairs(x, 0.1, active=active)
     assert np.all(active[p.j]) and np.all(active[p.i])
     assert np.all(np.diff(p.indptr)[~active] == 0)
+
+
+PAIR_FIELDS = ("indptr", "j", "jext", "sign", "xij", "r", "w", "dwdr", "i")
+
+
+def assert_same_pairs(a, b):
+    for name in PAIR_FIELDS:
+        assert np.array_equal(getattr(a, name), getattr(b, name)), name
+
+
+@pytest.mark.parametrize("dim, boundaries", [
+    (2, Boundaries()),
+    (2, Boundaries(mirror=((0, 0.0),), periodic=((1, 0.0, 1.0),))),
+    (3, Boundaries()),
+    (3, Boundaries(mirror=((0, 0.0), (1, 0.0)), periodic=((2, 0.0, 1.0),))),
+])
+def test_verlet_list_equals_the_cell_search_at_every_call(dim, boundaries, rng):
+    """Particles drift (mirror planes kept, periodic ones wrapped) and some are removed as by
+    evaporation: every list the Verlet list gives equals the fresh search's, field by field
+    and in order, and it searched less often than it was asked."""
+    from dropsph.neighbours import VerletList
+
+    n, h = (800, 0.03) if dim == 2 else (1500, 0.06)
+    x = rng.uniform(0, 1, (n, dim))
+    verlet = VerletList(h, boundaries)
+    active = np.ones(n, bool)
+    for step in range(30):
+        x = x + rng.normal(scale=0.02 * h, size=x.shape)
+        for axis, pos in boundaries.mirror:
+            x[:, axis] = pos + np.abs(x[:, axis] - pos)
+        for axis, lo, hi in boundaries.periodic:
+            x[:, axis] = lo + np.mod(x[:, axis] - lo, hi - lo)
+        if step % 7 == 3:
+            active[rng.integers(0, n, 20)] = False
+        assert_same_pairs(verlet.pairs(x, active), build_pairs(x, h, boundaries, active=active))
+        assert_same_pairs(verlet.pairs(x), build_pairs(x, h, boundaries))
+    assert verlet.calls == 60 and 1 <= verlet.rebuilds < 30
+
+
+def test_verlet_list_searches_again_when_a_particle_moved_half_the_skin(rng):
+    from dropsph.neighbours import VerletList
+
+    x = rng.uniform(0, 1, (300, 2))
+    verlet = VerletList(0.05, skin=0.02)
+    verlet.pairs(x)
+    moved = x.copy()
+    moved[7, 0] += 0.0099  # under half the skin: the list is kept
+    assert_same_pairs(verlet.pairs(moved), build_pairs(moved, 0.05))
+    assert verlet.rebuilds == 1
+    moved[7, 0] += 0.0002  # past half the skin: searched again
+    assert_same_pairs(verlet.pairs(moved), build_pairs(moved, 0.05))
+    assert verlet.rebuilds == 2
+    assert_same_pairs(verlet.pairs(x[:200]), build_pairs(x[:200], 0.05))  # other particles: searched again
+    assert verlet.rebuilds == 3
+    with pytest.raises(ValueError, match="skin"):
+        VerletList(0.05, skin=0.0)

@@ -70,12 +70,18 @@ def closed_body_volume(p):
     return float(np.sum(p.m / density_summation(p.m, pairs)))
 
 
-@pytest.mark.parametrize("steps, shifting", [(300, 0.0), (300, 2.0), pytest.param(10_000, 0.0, marks=pytest.mark.validation)])
-def test_closed_liquid_body_keeps_its_volume(steps, shifting):
+@pytest.mark.parametrize("steps, shifting, method", [(300, 0.0, "auto"), (300, 2.0, "auto"), (300, 0.0, "amg"),
+                                                     pytest.param(10_000, 0.0, "auto", marks=pytest.mark.validation),
+                                                     pytest.param(10_000, 0.0, "amg", marks=pytest.mark.validation)])
+def test_closed_liquid_body_keeps_its_volume(steps, shifting, method):
+    """Within 1 % of its volume, with the direct solve (``auto`` at this size) and with the
+    iterative one at its default tolerance."""
     p = patch(n=12)
     p.v = swirl(p.x, n=12, amplitude=2e-3)
     v0 = closed_body_volume(p)
-    solver = FlowSolver(p, FlowModels(viscosity=1e-3, shifting=shifting))
+    models = FlowModels(viscosity=1e-3, shifting=shifting)
+    models.solver.method = method
+    solver = FlowSolver(p, models)
     for _ in range(steps):
         solver.step(2e-4)
     assert abs(closed_body_volume(p) / v0 - 1) < 0.01
@@ -248,3 +254,88 @@ def test_the_step_reuses_the_time_step_limits_accelerations_only_for_the_same_st
     assert np.array_equal(kept.accelerations(pairs), a)
     kept.p.v = kept.p.v * 1.5
     assert not np.array_equal(kept.accelerations(pairs), a)
+
+
+def test_iterative_projection_leaves_under_a_hundredth_of_the_predictor_divergence(rng):
+    """The AMG-preconditioned CG path at its default tolerance (3e-3) on a 5 %-perturbed lattice:
+    the divergence after the projection is below 1 % of the predictor's on every measure."""
+    p = patch(noise=0.05, rng=rng)
+    p.v = swirl(p.x)
+    models = FlowModels(viscosity=0.0)
+    models.solver.method = "amg"
+    solver = FlowSolver(p, models)
+    solver.step(1e-4)
+    last = solver.last
+    free = last["free"]
+    before = divergence(last["v_star"], p.volume, last["pairs"])[~free]
+    after = divergence(solver.p.v, p.volume, last["pairs"])[~free]
+    assert models.solver.used == "amg" and models.solver.iterations > 0
+    assert np.sqrt(np.mean(after ** 2)) < 1e-2 * np.sqrt(np.mean(before ** 2))
+    assert np.max(np.abs(after)) < 1e-2 * np.max(np.abs(before))
+
+
+def test_auto_solver_takes_the_direct_solve_for_small_and_amg_for_large_systems():
+    s = PressureSolver(direct_nonzeros=1000)
+    p = patch(n=10)
+    pairs = build_pairs(p.x, smoothing_length(L0))
+    free = free_surface(p.volume, pairs)
+    A = ppe_matrix(p.volume, p.rho, pairs, 0.1 * pairs.h, free)
+    assert A.nnz > 1000 and not s.uses_direct(A) and PressureSolver().uses_direct(A)
+    assert PressureSolver(direct_limit=10).uses_direct(A) and not PressureSolver(direct_limit=10).uses_direct(A, symmetric=False)
+    x = s.solve(A, np.where(free, 0.0, 1.0))
+    assert s.used == "amg" and s.residual <= s.tol
+
+
+def test_pressure_solver_falls_back_to_the_whole_matrix_when_the_dropped_one_is_indefinite():
+    """Dropping every off-diagonal entry (drop = 10) leaves the diagonal, a fine preconditioner;
+    a drop that removes too much to converge in ``maxiter`` is repeated on the whole matrix."""
+    p = patch(n=12)
+    pairs = build_pairs(p.x, smoothing_length(L0))
+    free = free_surface(p.volume, pairs)
+    from dropsph.physics.projection import drop_weak_entries, exact_projection_operator
+
+    A = exact_projection_operator(p.volume, p.m, p.rho, pairs, free)
+    kept = drop_weak_entries(A, 0.05)
+    assert kept.nnz < A.nnz and np.array_equal(kept.diagonal(), A.diagonal())
+    d = np.sqrt(A.diagonal())
+    assert np.all(np.abs(kept.tocoo().data) >= 0.05 * (d[kept.tocoo().row] * d[kept.tocoo().col]) - 1e-30)
+    b = np.where(free, 0.0, 1.0) * np.abs(A).max()
+    s = PressureSolver(tol=1e-8, method="amg", maxiter=3, drop=1e6)
+    with pytest.raises(RuntimeError, match="did not converge"):
+        s.solve(A, b)
+    s = PressureSolver(tol=1e-8, method="amg", maxiter=400, drop=0.5)
+    x = s.solve(A, b)
+    assert s.residual < 1e-7
+    assert np.allclose(A @ x, b, atol=1e-6 * np.abs(b).max())
+
+
+def taylor_green(n, nu=1e-6, re=100.0):
+    L = n * L0
+    x = lattice.box([0, 0], [L, L], L0)
+    k = 2 * np.pi / L
+    u = re * nu / L
+    v = u * np.stack([-np.cos(k * x[:, 0]) * np.sin(k * x[:, 1]), np.sin(k * x[:, 0]) * np.cos(k * x[:, 1])], axis=1)
+    return Particles.from_arrays(x, Phase.LIQUID, L0, 300.0, RHO, velocity=v), L, k
+
+
+@pytest.mark.parametrize("method", ["direct", "amg"])
+def test_taylor_green_vortex_decays_at_the_viscous_rate_early_on(method):
+    """Periodic Taylor-Green vortex (Re = 100): the kinetic energy decays as exp(-4 nu k^2 t).
+    The enclosed PPE (no free surface) is solved for the pressure up to a constant.  Over the
+    first 0.15 decay times (e-folding of the energy) at CFL 0.05 the decay rate is within 1 %
+    (measured: 0.4 %); after about 0.2 the flow on the stretched lattice breaks down (see
+    docs/method.md), so this is not yet the full decay."""
+    from dropsph.neighbours import Boundaries
+
+    nu = 1e-6
+    p, L, k = taylor_green(32, nu)
+    ke0 = np.sum(p.v ** 2)
+    models = FlowModels(viscosity=nu * RHO)
+    models.solver.method = method
+    solver = FlowSolver(p, models, Boundaries(periodic=((0, 0.0, L), (1, 0.0, L))))
+    t_end = 0.15 / (4 * nu * k * k)
+    while solver.t < t_end:
+        solver.step(min(solver.stable_dt(cfl=0.05), t_end - solver.t))
+    rate = -np.log(np.sum(p.v ** 2) / ke0) / solver.t
+    assert abs(rate / (4 * nu * k * k) - 1) < 0.01
+    assert np.all((p.x >= 0) & (p.x < L))  # wrapped back into the periodic cell

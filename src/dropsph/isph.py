@@ -28,6 +28,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+import scipy.sparse as sp
 
 from .kernels import smoothing_length
 from .neighbours import Boundaries, build_pairs, connected_groups
@@ -48,7 +49,10 @@ class FlowModels:
     """Flow settings: ``density`` kg m^-dim (rest density of the liquid), ``viscosity`` Pa s,
     ``body_force`` (dim,) m s^-2, ``cohesion`` phase-pair strength table m s^-2 (eq 22) or None,
     ``cutoff_spacings``, ``relax`` weight of the density-invariant source, ``free_surface_threshold``
-    (fraction of ``dim`` for ``div r``), ``tol`` of the PPE solve; ``ppe``: ``"exact"`` (the PPE
+    (fraction of ``dim`` for ``div r``), ``tol``: relative residual of an iterative PPE solve
+    (:class:`~dropsph.physics.projection.PressureSolver`; for the exact projection the divergence
+    left after it relative to the predictor's; the direct solve, taken for small systems, is
+    exact); ``ppe``: ``"exact"`` (the PPE
     matrix is the product of the SPH divergence and eq 19's gradient, so the corrected velocity is
     divergence-free to solver tolerance) or ``"shao-lo"`` (Shao & Lo's approximate Laplacian);
     ``shifting``: coefficient ``A`` of Lind et al.'s particle shifting (0: off; about 2 in long runs);
@@ -64,7 +68,7 @@ class FlowModels:
     cutoff_spacings: float = 3.1
     relax: float = 0.0
     free_surface_threshold: float = 0.75
-    tol: float = 1e-8
+    tol: float = 3e-3
     ppe: str = "exact"
     shifting: float = 0.0
     evaporation: object = None
@@ -188,8 +192,17 @@ class FlowSolver:
         else:
             raise ValueError(f"ppe must be 'exact' or 'shao-lo', got {m.ppe!r}")
         b = np.where(free, 0.0, -vol * rhs)
+        enclosed = not np.any(free)
+        if enclosed:
+            # the pressure of an enclosed liquid is defined up to a constant: the right-hand side
+            # loses its mean (its component along the constant) and a tiny diagonal shift makes the
+            # matrix regular for the direct solve (relative change of the solution ~1e-12)
+            b = b - b.mean()
+            A = (A + sp.identity(A.shape[0], format="csr") * (1e-12 * A.diagonal().max())).tocsr()
         pres = m.solver.solve(A, b, x0=np.where(free, 0.0, self.pressure), symmetric=renormal is None)
         pres = np.where(free, 0.0, pres)
+        if enclosed:
+            pres = pres - pres.mean()
         a_p = renormalised_rows(pressure_acceleration(pres, self.flow_mass, p.rho, pairs_s), renormal)
         if renormal is not None:
             # renormalised free-surface rows do not cancel pairwise: the net force of pressure and
@@ -208,6 +221,10 @@ class FlowSolver:
             x_new, v_new = self.bodies.resolve_contacts(x_new, v_new, self.flow_mass, p.spacing, self.fixed)
         if np.any(self.fixed):
             x_new = np.where(self.fixed[:, None], p.x, x_new)
+        if self.boundaries.periodic:
+            wrap = moving & (p.body < 0)  # rigid bodies are not split across a periodic boundary
+            for axis, lo, hi in self.boundaries.periodic:
+                x_new[wrap, axis] = lo + np.mod(x_new[wrap, axis] - lo, hi - lo)
         if m.evaporation is not None:
             p.x = x_new
             m.evaporation.evaporated += remove_mass(p, m.evaporation.loss(p, self.pairs_at(x_new, active), dt))

@@ -37,12 +37,15 @@ class Boundaries:
 
 @dataclass
 class Ghosts:
-    """Real particles followed by ghosts: ``x`` (M, dim) m, ``source`` (M,), ``sign`` (M, dim)."""
+    """Real particles followed by ghosts: ``x`` (M, dim) m, ``source`` (M,), ``sign`` (M, dim);
+    ``image`` (M,): which boundary copies made each point, one bit per copy in the order they
+    are applied (0 for the real particles), so ``(source, image)`` names an image whatever the cut-off."""
 
     x: np.ndarray
     source: np.ndarray
     sign: np.ndarray
     n_real: int
+    image: np.ndarray = None
 
 
 def make_ghosts(x: np.ndarray, boundaries: Boundaries, r_cut: float) -> Ghosts:
@@ -56,6 +59,8 @@ def make_ghosts(x: np.ndarray, boundaries: Boundaries, r_cut: float) -> Ghosts:
     xs = x.copy()
     src = np.arange(n, dtype=np.int64)
     sgn = np.ones((n, dim))
+    img = np.zeros(n, dtype=np.int64)
+    bit = 1
     for axis, pos in boundaries.mirror:
         if not 0 <= axis < dim:
             raise ValueError(f"mirror axis {axis} outside 0..{dim - 1}")
@@ -65,6 +70,8 @@ def make_ghosts(x: np.ndarray, boundaries: Boundaries, r_cut: float) -> Ghosts:
         gs = sgn[near].copy()
         gs[:, axis] *= -1.0
         xs, src, sgn = np.vstack([xs, g]), np.concatenate([src, src[near]]), np.vstack([sgn, gs])
+        img = np.concatenate([img, img[near] | bit])
+        bit <<= 1
     for axis, lo, hi in boundaries.periodic:
         if not 0 <= axis < dim:
             raise ValueError(f"periodic axis {axis} outside 0..{dim - 1}")
@@ -79,7 +86,9 @@ def make_ghosts(x: np.ndarray, boundaries: Boundaries, r_cut: float) -> Ghosts:
         xs = np.vstack([xs, g_lo, g_hi])
         src = np.concatenate([src, src[lo_near], src[hi_near]])
         sgn = np.vstack([sgn, sgn[lo_near], sgn[hi_near]])
-    return Ghosts(x=xs, source=src, sign=sgn, n_real=n)
+        img = np.concatenate([img, img[lo_near] | bit, img[hi_near] | (bit << 1)])
+        bit <<= 2
+    return Ghosts(x=xs, source=src, sign=sgn, n_real=n, image=img)
 
 
 @njit(cache=True)
@@ -114,7 +123,7 @@ def _cell_of(xa, lo, size, nc):
 
 
 @njit(cache=True)
-def _bin(x3, lo, size, nc):
+def _cell_keys(x3, lo, size, nc):
     m = x3.shape[0]
     keys = np.empty(m, dtype=np.int64)
     for k in range(m):
@@ -122,6 +131,13 @@ def _bin(x3, lo, size, nc):
         cy = _cell_of(x3[k, 1], lo[1], size, nc[1])
         cz = _cell_of(x3[k, 2], lo[2], size, nc[2])
         keys[k] = (cx * nc[1] + cy) * nc[2] + cz
+    return keys
+
+
+@njit(cache=True)
+def _bin(x3, lo, size, nc):
+    m = x3.shape[0]
+    keys = _cell_keys(x3, lo, size, nc)
     order = np.argsort(keys, kind="mergesort")
     ncell = nc[0] * nc[1] * nc[2]
     start = np.zeros(ncell + 1, dtype=np.int64)
@@ -130,6 +146,15 @@ def _bin(x3, lo, size, nc):
     for c in range(ncell):
         start[c + 1] += start[c]
     return order, start
+
+
+@njit(cache=True, inline="always")
+def _closer(x3, i, j, r2max):
+    """Whether points ``i`` and ``j`` of ``x3`` are closer than ``sqrt(r2max)``."""
+    d0 = x3[i, 0] - x3[j, 0]
+    d1 = x3[i, 1] - x3[j, 1]
+    d2 = x3[i, 2] - x3[j, 2]
+    return d0 * d0 + d1 * d1 + d2 * d2 < r2max
 
 
 @njit(cache=True, parallel=True)
@@ -149,10 +174,7 @@ def _search(x3, n_query, r_cut, lo, size, nc, order, start, fill, indptr, out_j)
                         j = order[s]
                         if j == i:
                             continue
-                        d0 = x3[i, 0] - x3[j, 0]
-                        d1 = x3[i, 1] - x3[j, 1]
-                        d2 = x3[i, 2] - x3[j, 2]
-                        if d0 * d0 + d1 * d1 + d2 * d2 < r2max:
+                        if _closer(x3, i, j, r2max):
                             if fill:
                                 out_j[pos + cnt] = j
                             cnt += 1
@@ -253,9 +275,15 @@ def build_pairs(x: np.ndarray, h: float, boundaries: Boundaries = Boundaries(), 
     keeps one (then empty) row per particle so that indices stay stable.
     """
     x = np.ascontiguousarray(x, dtype=float)
-    n, dim = x.shape
     g = make_ghosts(x, boundaries, 2.0 * h)
-    indptr, jext = neighbour_lists(g.x, 2.0 * h, n)
+    indptr, jext = neighbour_lists(g.x, 2.0 * h, x.shape[0])
+    return _pair_list(x, g, indptr, jext, h, boundaries, active)
+
+
+def _pair_list(x, g: Ghosts, indptr, jext, h, boundaries, active) -> PairList:
+    """The :class:`PairList` of the neighbour lists ``(indptr, jext)`` into ``g``: pairs with an
+    inactive end dropped, geometry and kernel values computed."""
+    n, dim = x.shape
     if active is not None and not np.all(active):
         rows = np.repeat(np.arange(n), np.diff(indptr))
         keep = active[rows] & active[g.source[jext]]
@@ -269,6 +297,96 @@ def build_pairs(x: np.ndarray, h: float, boundaries: Boundaries = Boundaries(), 
     _pair_geometry(x, g.x, indptr, jext, float(h), dim, xij, r, w, dwdr)
     return PairList(indptr=indptr, j=g.source[jext], jext=jext, sign=g.sign[jext], xij=xij, r=r, w=w, dwdr=dwdr, h=float(h), dim=dim,
                     boundaries=boundaries)
+
+
+_IMAGE_BITS = 10  # a ghost's image code has one bit per mirror plane and two per periodic axis (at most 9)
+
+
+@njit(cache=True, parallel=True)
+def _verlet_rows(x3, cand_ptr, cand, r2max, keys, fill, indptr, out_j):
+    """The candidates ``cand`` (indices into ``x3``, -1: no such point now) of each of the first
+    rows that are closer than ``sqrt(r2max)``, in the order of the cell search (by cell key,
+    then index); counts to ``indptr[i + 1]`` without ``fill``."""
+    n = cand_ptr.size - 1
+    for i in prange(n):
+        cnt = 0
+        start = indptr[i] if fill else 0
+        for k in range(cand_ptr[i], cand_ptr[i + 1]):
+            j = cand[k]
+            if j < 0:
+                continue
+            if _closer(x3, i, j, r2max):
+                if fill:
+                    q = start + cnt
+                    while q > start and (keys[out_j[q - 1]] > keys[j] or (keys[out_j[q - 1]] == keys[j] and out_j[q - 1] > j)):
+                        out_j[q] = out_j[q - 1]
+                        q -= 1
+                    out_j[q] = j
+                cnt += 1
+        if not fill:
+            indptr[i + 1] = cnt
+
+
+class VerletList:
+    """Neighbour pairs within ``2 h`` kept between calls (a Verlet list, Verlet 1967): the
+    candidates within ``2 h + skin``, with their mirror and periodic images, are searched once
+    and reused while no particle has moved more than ``skin / 2`` from where they were searched
+    (then no pair can have entered the ``2 h`` sphere unseen); each call keeps the candidates
+    closer than ``2 h`` at the new positions.  :meth:`pairs` returns exactly what
+    :func:`build_pairs` returns (the same pairs in the same order with the same geometry, so
+    results do not depend on when the list was rebuilt; tests).  ``h``, ``skin`` m;
+    ``rebuilds`` counts the searches."""
+
+    def __init__(self, h: float, boundaries: Boundaries = Boundaries(), skin: float | None = None):
+        self.h, self.boundaries = float(h), boundaries
+        self.skin = 0.3 * self.h if skin is None else float(skin)
+        if not self.skin > 0:
+            raise ValueError(f"VerletList.skin: must be > 0 m, got {self.skin}")
+        self.rebuilds, self.calls = 0, 0
+        self._ref = None
+
+    def _search(self, x):
+        g = make_ghosts(x, self.boundaries, 2.0 * self.h + self.skin)
+        indptr, jext = neighbour_lists(g.x, 2.0 * self.h + self.skin, x.shape[0])
+        key = (g.source << _IMAGE_BITS) | g.image
+        self._ref = (x.copy(), indptr, key[jext], jext < x.shape[0])
+        self.rebuilds += 1
+
+    def pairs(self, x: np.ndarray, active: np.ndarray | None = None) -> PairList:
+        """The pairs of :func:`build_pairs` ``(x, h, boundaries, active)``."""
+        x = np.ascontiguousarray(x, dtype=float)
+        n, dim = x.shape
+        self.calls += 1
+        ref = self._ref
+        if ref is None or ref[0].shape != x.shape or (n and np.max(np.sum((x - ref[0]) ** 2, axis=1)) > 0.25 * self.skin ** 2):
+            self._search(x)
+        _, cand_ptr, cand_key, real = self._ref
+        g = make_ghosts(x, self.boundaries, 2.0 * self.h)
+        cand = np.where(real, cand_key >> _IMAGE_BITS, -1)
+        if not np.all(real):
+            # a ghost candidate is the ghost of today's set with the same source and image, if any
+            gkey = (g.source[n:] << _IMAGE_BITS) | g.image[n:]
+            order = np.argsort(gkey)
+            known = gkey[order]
+            wanted = cand_key[~real]
+            at = np.minimum(np.searchsorted(known, wanted), max(known.size - 1, 0))
+            found = np.zeros(wanted.size, bool) if known.size == 0 else known[at] == wanted
+            cand[~real] = np.where(found, n + order[at] if known.size else -1, -1)
+        m = g.x.shape[0]
+        x3 = np.zeros((m, 3))
+        x3[:, :dim] = g.x
+        r_cut = 2.0 * self.h
+        if m:
+            lo, size, nc = _cell_grid(x3, r_cut, m)
+            keys = _cell_keys(x3, lo, size, nc)
+        else:
+            keys = np.zeros(0, np.int64)
+        indptr = np.zeros(n + 1, dtype=np.int64)
+        _verlet_rows(x3, cand_ptr, cand, r_cut * r_cut, keys, False, indptr, np.zeros(0, np.int64))
+        np.cumsum(indptr, out=indptr)
+        jext = np.empty(indptr[-1], dtype=np.int64)
+        _verlet_rows(x3, cand_ptr, cand, r_cut * r_cut, keys, True, indptr, jext)
+        return _pair_list(x, g, indptr, jext, self.h, self.boundaries, active)
 
 
 def connected_groups(pairs: PairList, present: np.ndarray) -> tuple[int, np.ndarray]:

@@ -21,6 +21,8 @@ started from the previous pressure, or by sparse LU for small systems.  Units: p
 
 from __future__ import annotations
 
+import warnings
+
 import numba
 import numpy as np
 import pyamg
@@ -106,43 +108,101 @@ def ppe_matrix(vol, rho, pairs: PairList, eta: float, free: np.ndarray) -> sp.cs
     return (off + sp.diags(diag)).tocsr()
 
 
+def drop_weak_entries(A: sp.csr_matrix, drop: float) -> sp.csr_matrix:
+    """``A`` without its off-diagonal entries ``|a_ij| < drop sqrt(a_ii a_jj)`` (the diagonal
+    kept as it is): a sparser matrix of nearly the same spectrum on which a multigrid hierarchy
+    is cheaper to build and to smooth with.  About half of the exact PPE's entries (the pairs
+    near twice the kernel support) are below 0.5 % of the diagonal."""
+    A = A.tocsr()
+    d = np.sqrt(np.abs(A.diagonal()))
+    rows = np.repeat(np.arange(A.shape[0]), np.diff(A.indptr))
+    keep = (np.abs(A.data) >= drop * d[rows] * d[A.indices]) | (rows == A.indices)
+    indptr = np.concatenate([[0], np.cumsum(np.bincount(rows[keep], minlength=A.shape[0]))])
+    return sp.csr_matrix((A.data[keep], A.indices[keep], indptr), shape=A.shape)
+
+
 class PressureSolver:
     """PPE solver, one pluggable object configured once.
 
-    ``method``: ``"direct"`` (sparse LU, SuperLU), ``"amg"`` (pyamg smoothed-aggregation AMG as the
-    preconditioner of conjugate gradients, warm started) or ``"auto"`` (direct up to
-    ``direct_limit`` unknowns, where it is much faster for the exact PPE's wide stencil; AMG
-    above).  ``tol``: relative residual of the iterative solve.  ``iterations`` and ``residual``
-    of the last solve are kept.
+    ``method``: ``"direct"`` (sparse LU, SuperLU), ``"amg"`` (conjugate gradients, or GMRES for
+    a non-symmetric matrix, warm started and preconditioned by one V-cycle of pyamg's
+    smoothed-aggregation multigrid with two symmetric Gauss-Seidel sweeps before and after) or
+    ``"auto"``: direct while a symmetric ``A`` has at most ``direct_nonzeros`` non-zeros (a
+    non-symmetric one at most ``direct_limit`` unknowns), where the LU is faster, AMG above.
+    ``tol``: relative residual ``|b - A x| / |b|`` of the iterative solve; for the PPE of the
+    exact projection it is the divergence left after the projection relative to the
+    predictor's (``b = -V D v*/dt``, ``A x - b = V D v/dt``).  The iteration count is set by the
+    operator's weakly coupled high-wavenumber modes and does not grow with the number of
+    particles (benchmarks/scaling.py).  The multigrid hierarchy is built on the matrix without
+    its entries below ``drop`` of the diagonal (:func:`drop_weak_entries`); if that
+    preconditioner is indefinite or the iteration stalls, the solve is repeated with the
+    hierarchy of the whole matrix.  ``iterations``, ``residual`` and the path ``used`` of the
+    last solve are kept.
     """
 
-    def __init__(self, tol: float = 1e-8, maxiter: int = 1000, method: str = "auto", direct_limit: int = 30000):
+    def __init__(self, tol: float = 1e-8, maxiter: int = 1000, method: str = "auto", direct_limit: int = 30000,
+                 direct_nonzeros: int = 400_000, drop: float = 0.005):
         if method not in ("auto", "direct", "amg"):
             raise ValueError(f"PPE solver method must be 'auto', 'direct' or 'amg', got {method!r}")
         self.tol, self.maxiter, self.method, self.direct_limit = tol, maxiter, method, direct_limit
-        self.iterations, self.residual = 0, 0.0
+        self.direct_nonzeros, self.drop = direct_nonzeros, drop
+        self.iterations, self.residual, self.used = 0, 0.0, ""
+
+    def uses_direct(self, A: sp.spmatrix, symmetric: bool = True) -> bool:
+        """Whether :meth:`solve` takes the sparse LU for ``A``."""
+        if self.method != "auto":
+            return self.method == "direct"
+        return A.nnz <= self.direct_nonzeros if symmetric else A.shape[0] <= self.direct_limit
 
     def solve(self, A: sp.csr_matrix, b: np.ndarray, x0: np.ndarray | None = None, symmetric: bool = True) -> np.ndarray:
         """``A x = b``; ``symmetric``: whether ``A`` is (the exact PPE with renormalised
         free-surface rows is not: GMRES instead of CG on the iterative path)."""
-        direct = self.method == "direct" or (self.method == "auto" and A.shape[0] <= self.direct_limit)
-        if direct:
+        if self.uses_direct(A, symmetric):
             # the PPE matrices are structurally symmetric with a dominant diagonal: symmetric
             # mode (diagonal pivots) with minimum degree on A + A^T is about 3x faster than
             # SuperLU's default column ordering for the exact PPE
             lu = spla.splu(A.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
                            options={"SymmetricMode": True})
             x = lu.solve(b)
-            self.iterations = 0
+            self.iterations, self.used = 0, "direct"
+            limit = 1e-6
         else:
-            ml = pyamg.smoothed_aggregation_solver(A, symmetry="symmetric" if symmetric else "nonsymmetric", max_coarse=50)
-            res: list[float] = []
-            x = ml.solve(b, x0=x0, tol=self.tol, maxiter=self.maxiter, accel="cg" if symmetric else "gmres", residuals=res)
-            self.iterations = len(res) - 1
+            x = self._iterate(A, b, x0, symmetric, drop_weak_entries(A, self.drop) if self.drop > 0 else A)
+            self.used = "amg"
+            if not self._converged(A, b, x) and self.drop > 0:
+                x = self._iterate(A, b, x0, symmetric, A)
+                self.used = "amg (whole matrix)"
+            limit = 10.0 * self.tol
         nb = np.linalg.norm(b)
         self.residual = float(np.linalg.norm(b - A @ x) / nb) if nb > 0 else 0.0
-        if not np.all(np.isfinite(x)) or self.residual > 1e3 * self.tol:
+        if not np.all(np.isfinite(x)) or self.residual > limit:
             raise RuntimeError(f"pressure Poisson solve did not converge (relative residual {self.residual:.3g})")
+        return x
+
+    def _converged(self, A, b, x) -> bool:
+        nb = np.linalg.norm(b)
+        return bool(np.all(np.isfinite(x))) and (nb == 0 or np.linalg.norm(b - A @ x) <= 1.01 * self.tol * nb)
+
+    def _iterate(self, A, b, x0, symmetric: bool, M: sp.csr_matrix) -> np.ndarray:
+        smoother = ("gauss_seidel", {"sweep": "symmetric", "iterations": 2})
+        ml = pyamg.smoothed_aggregation_solver(M, symmetry="symmetric" if symmetric else "nonsymmetric", max_coarse=50,
+                                               strength=("symmetric", {"theta": 0.0}), presmoother=smoother,
+                                               postsmoother=smoother)
+        res: list[float] = []
+        x0 = None if x0 is None else np.asarray(x0, float).copy()
+        # pyamg reports an indefinite preconditioner as a warning that it forces on; recorded
+        # here instead of printed (the caller checks the result and falls back)
+        with warnings.catch_warnings(record=True):
+            try:
+                if symmetric:
+                    x, _ = pyamg.krylov.cg(A, b, x0=x0, tol=self.tol, maxiter=self.maxiter, M=ml.aspreconditioner(),
+                                           residuals=res)
+                else:
+                    x, _ = pyamg.krylov.gmres(A, b, x0=x0, tol=self.tol, restart=100, maxiter=max(1, self.maxiter // 100), orthog="mgs",
+                                              M=ml.aspreconditioner(), residuals=res)
+            except (ValueError, FloatingPointError, np.linalg.LinAlgError):
+                x, res = np.full(A.shape[0], np.nan), [0.0]
+        self.iterations = len(res) - 1
         return x
 
 
