@@ -7,7 +7,7 @@ same solver (no 3-D suspension builder yet), started with a random velocity fiel
 pressure solve has a right-hand side.  Each size runs in a fresh interpreter (its own peak
 memory) for ``--warm`` steps that are not timed (compilation) and ``--steps`` that are (each with its
 ``stable_dt``); one JSON line per size: ``particles``, ``bodies``, ``s_per_step``,
-``us_per_particle_step`` by phase (``neighbours``: pair searches; ``forces``: viscosity, body
+``us_per_particle_step`` by phase (``neighbours``: the pair lists (Verlet list); ``forces``: viscosity, body
 force and pair forces; ``ppe_assembly``: the exact operator ``V D G``; ``ppe_solve``; ``rigid``:
 the rigid-body projection, motion and contacts; ``rest``: everything else), the solver's
 ``method`` (the path of :class:`~dropsph.physics.projection.PressureSolver` the solves took),
@@ -74,7 +74,7 @@ def _solver(dim: int, particles: int):
 
 def measure(dim: int, particles: int, steps: int, warm: int) -> dict:
     """One size in this interpreter (see the module docstring)."""
-    from dropsph import isph
+    from dropsph import isph, neighbours
     from dropsph.physics import projection, rigid
 
     solver = _solver(dim, particles)
@@ -82,7 +82,7 @@ def measure(dim: int, particles: int, steps: int, warm: int) -> dict:
     for _ in range(warm):
         solver.step(min(dt_max, solver.stable_dt()))
     spent = dict.fromkeys(("neighbours", "forces", "ppe_assembly", "ppe_solve", "rigid"), 0.0)
-    _timed(isph, "build_pairs", "neighbours", spent)
+    _timed(neighbours.VerletList, "pairs", "neighbours", spent)
     _timed(isph.FlowSolver, "accelerations", "forces", spent)
     _timed(isph, "exact_projection_operator", "ppe_assembly", spent)
     _timed(projection.PressureSolver, "solve", "ppe_solve", spent)

@@ -31,7 +31,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .kernels import smoothing_length
-from .neighbours import Boundaries, build_pairs, connected_groups
+from .neighbours import Boundaries, VerletList, connected_groups
 from .operators import density_summation
 from .particles import Particles, Phase
 from .physics.capillarity import capillary_time_step, csf_acceleration, surface_curvature, without_net_force
@@ -115,21 +115,30 @@ class FlowSolver:
         self._acc_cache = None
 
     def __getstate__(self):
-        """Checkpoint state: everything but the kept neighbour list and the last step's
+        """Checkpoint state: everything but the kept neighbour lists and the last step's
         diagnostics (rebuilt when needed; the search is deterministic)."""
         state = self.__dict__.copy()
-        state["_pairs_cache"], state["_acc_cache"], state["last"] = None, None, {}
+        state["_pairs_cache"], state["_acc_cache"], state["_verlet"], state["last"] = None, None, None, {}
         return state
 
     def pairs_at(self, x, active):
         """Neighbour pairs at positions ``x`` among ``active`` particles; the last list is kept, so
-        the time-step limit, the predictor and the evaporation of the previous step share it."""
+        the time-step limit, the predictor and the evaporation of the previous step share it.
+        The pairs come from a Verlet list (:class:`~dropsph.neighbours.VerletList`), equal to a
+        fresh cell search."""
         c = self._pairs_cache
         if c is not None and np.array_equal(c[0], x) and np.array_equal(c[1], active):
             return c[2]
-        pairs = build_pairs(x, self.h, self.boundaries, active=active)
+        pairs = self.verlet().pairs(x, active)
         self._pairs_cache = (x.copy(), active.copy(), pairs)
         return pairs
+
+    def verlet(self) -> VerletList:
+        """The solver's Verlet list (made when first needed, also after a restart)."""
+        v = self.__dict__.get("_verlet")
+        if v is None:
+            v = self._verlet = VerletList(self.h, self.boundaries)
+        return v
 
     def active(self) -> np.ndarray:
         """The particles that take part in the flow (liquid and solid) (N,) bool."""
@@ -169,7 +178,7 @@ class FlowSolver:
         moving = active & ~self.fixed
         v_star = p.v + dt * np.where(moving[:, None], self.accelerations(pairs), 0.0)
         x_star = p.x + dt * v_star
-        pairs_s = build_pairs(x_star, self.h, self.boundaries, active=active)
+        pairs_s = self.verlet().pairs(x_star, active)
         vol = self.flow_mass / p.rho
         free = free_surface(vol, pairs_s, m.free_surface_threshold) | ~active
         kappa = renormal = None
