@@ -318,13 +318,39 @@ def _verlet_rows(x3, cand_ptr, cand, r2max, keys, fill, indptr, out_j):
             if _closer(x3, i, j, r2max):
                 if fill:
                     q = start + cnt
-                    while q > start and (keys[out_j[q - 1]] > keys[j] or (keys[out_j[q - 1]] == keys[j] and out_j[q - 1] > j)):
+                    while q > start and _before(keys, j, out_j[q - 1]):
                         out_j[q] = out_j[q - 1]
                         q -= 1
                     out_j[q] = j
                 cnt += 1
         if not fill:
             indptr[i + 1] = cnt
+
+
+def _padded(x: np.ndarray) -> np.ndarray:
+    """``x`` (M, dim) as (M, 3) with zeros in the missing axes (the cell search's layout)."""
+    x3 = np.zeros((x.shape[0], 3))
+    x3[:, :x.shape[1]] = x
+    return x3
+
+
+@njit(cache=True)
+def _before(keys, a, b):
+    """Whether point ``a`` comes before point ``b`` in a cell search: by cell key, then index."""
+    return keys[a] < keys[b] or (keys[a] == keys[b] and a < b)
+
+
+@njit(cache=True, parallel=True)
+def _sort_rows(indptr, jext, keys):
+    """Each row of ``jext`` sorted in place into cell-search order (insertion sort)."""
+    for i in prange(indptr.size - 1):
+        for k in range(indptr[i] + 1, indptr[i + 1]):
+            v = jext[k]
+            q = k
+            while q > indptr[i] and _before(keys, v, jext[q - 1]):
+                jext[q] = jext[q - 1]
+                q -= 1
+            jext[q] = v
 
 
 class VerletList:
@@ -348,6 +374,11 @@ class VerletList:
     def _search(self, x):
         g = make_ghosts(x, self.boundaries, 2.0 * self.h + self.skin)
         indptr, jext = neighbour_lists(g.x, 2.0 * self.h + self.skin, x.shape[0])
+        # candidates in the order of a 2h cell search at these positions, so that the lists of
+        # the next calls, which must be in that order, come nearly sorted
+        near = make_ghosts(x, self.boundaries, 2.0 * self.h)
+        lo, size, nc = _cell_grid(_padded(near.x), 2.0 * self.h, near.x.shape[0])
+        _sort_rows(indptr, jext, _cell_keys(_padded(g.x), lo, size, nc))
         key = (g.source << _IMAGE_BITS) | g.image
         self._ref = (x.copy(), indptr, key[jext], jext < x.shape[0])
         self.rebuilds += 1
@@ -373,8 +404,7 @@ class VerletList:
             found = np.zeros(wanted.size, bool) if known.size == 0 else known[at] == wanted
             cand[~real] = np.where(found, n + order[at] if known.size else -1, -1)
         m = g.x.shape[0]
-        x3 = np.zeros((m, 3))
-        x3[:, :dim] = g.x
+        x3 = _padded(g.x)
         r_cut = 2.0 * self.h
         if m:
             lo, size, nc = _cell_grid(x3, r_cut, m)
