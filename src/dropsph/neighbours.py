@@ -207,7 +207,7 @@ def neighbour_lists(x: np.ndarray, r_cut: float, n_query: int | None = None) -> 
 
 
 @njit(cache=True, parallel=True)
-def _pair_geometry(x, xall, indptr, jext, h, dim, xij, r, w, dwdr):
+def _pair_geometry(x, xall, indptr, jext, h, dim, xij, r, w, dwdr, source, sign_all, j_out, sign_out, i_out):
     n = indptr.shape[0] - 1
     for i in prange(n):
         for k in range(indptr[i], indptr[i + 1]):
@@ -217,10 +217,13 @@ def _pair_geometry(x, xall, indptr, jext, h, dim, xij, r, w, dwdr):
                 d = x[i, a] - xall[j, a]
                 xij[k, a] = d
                 s += d * d
+                sign_out[k, a] = sign_all[j, a]
             rr = np.sqrt(s)
             r[k] = rr
             w[k] = _w(rr, h, dim)
             dwdr[k] = _dwdr(rr, h, dim)
+            j_out[k] = source[j]
+            i_out[k] = i
 
 
 @dataclass
@@ -294,8 +297,11 @@ def _pair_list(x, g: Ghosts, indptr, jext, h, boundaries, active) -> PairList:
     r = np.empty(nnz)
     w = np.empty(nnz)
     dwdr = np.empty(nnz)
-    _pair_geometry(x, g.x, indptr, jext, float(h), dim, xij, r, w, dwdr)
-    return PairList(indptr=indptr, j=g.source[jext], jext=jext, sign=g.sign[jext], xij=xij, r=r, w=w, dwdr=dwdr, h=float(h), dim=dim,
+    j = np.empty(nnz, dtype=np.int64)
+    sign = np.empty((nnz, dim))
+    i = np.empty(nnz, dtype=np.int64)
+    _pair_geometry(x, g.x, indptr, jext, float(h), dim, xij, r, w, dwdr, g.source, np.ascontiguousarray(g.sign), j, sign, i)
+    return PairList(indptr=indptr, j=j, jext=jext, sign=sign, xij=xij, r=r, w=w, dwdr=dwdr, h=float(h), dim=dim, i=i,
                     boundaries=boundaries)
 
 
@@ -303,17 +309,17 @@ _IMAGE_BITS = 10  # a ghost's image code has one bit per mirror plane and two pe
 
 
 @njit(cache=True, parallel=True)
-def _verlet_rows(x3, cand_ptr, cand, r2max, keys, fill, indptr, out_j):
+def _verlet_rows(x3, cand_ptr, cand, r2max, keys, present, fill, indptr, out_j):
     """The candidates ``cand`` (indices into ``x3``, -1: no such point now) of each of the first
     rows that are closer than ``sqrt(r2max)``, in the order of the cell search (by cell key,
-    then index); counts to ``indptr[i + 1]`` without ``fill``."""
+    then index), both ends ``present``; counts to ``indptr[i + 1]`` without ``fill``."""
     n = cand_ptr.size - 1
     for i in prange(n):
         cnt = 0
         start = indptr[i] if fill else 0
-        for k in range(cand_ptr[i], cand_ptr[i + 1]):
+        for k in range(cand_ptr[i], cand_ptr[i + 1] if present[i] else cand_ptr[i]):
             j = cand[k]
-            if j < 0:
+            if j < 0 or not present[j]:
                 continue
             if _closer(x3, i, j, r2max):
                 if fill:
@@ -411,12 +417,13 @@ class VerletList:
             keys = _cell_keys(x3, lo, size, nc)
         else:
             keys = np.zeros(0, np.int64)
+        present = np.ones(m, bool) if active is None else np.asarray(active, bool)[g.source]
         indptr = np.zeros(n + 1, dtype=np.int64)
-        _verlet_rows(x3, cand_ptr, cand, r_cut * r_cut, keys, False, indptr, np.zeros(0, np.int64))
+        _verlet_rows(x3, cand_ptr, cand, r_cut * r_cut, keys, present, False, indptr, np.zeros(0, np.int64))
         np.cumsum(indptr, out=indptr)
         jext = np.empty(indptr[-1], dtype=np.int64)
-        _verlet_rows(x3, cand_ptr, cand, r_cut * r_cut, keys, True, indptr, jext)
-        return _pair_list(x, g, indptr, jext, self.h, self.boundaries, active)
+        _verlet_rows(x3, cand_ptr, cand, r_cut * r_cut, keys, present, True, indptr, jext)
+        return _pair_list(x, g, indptr, jext, self.h, self.boundaries, None)
 
 
 def connected_groups(pairs: PairList, present: np.ndarray) -> tuple[int, np.ndarray]:
