@@ -74,7 +74,7 @@ def _solver(dim: int, particles: int):
 
 def measure(dim: int, particles: int, steps: int, warm: int) -> dict:
     """One size in this interpreter (see the module docstring)."""
-    from dropsph import isph, neighbours
+    from dropsph import isph, verlet
     from dropsph.physics import projection, rigid
 
     solver = _solver(dim, particles)
@@ -82,7 +82,7 @@ def measure(dim: int, particles: int, steps: int, warm: int) -> dict:
     for _ in range(warm):
         solver.step(min(dt_max, solver.stable_dt()))
     spent = dict.fromkeys(("neighbours", "forces", "ppe_assembly", "ppe_solve", "rigid"), 0.0)
-    _timed(neighbours.VerletList, "pairs", "neighbours", spent)
+    _timed(verlet.VerletList, "pairs", "neighbours", spent)
     _timed(isph.FlowSolver, "accelerations", "forces", spent)
     _timed(isph, "exact_projection_operator", "ppe_assembly", spent)
     _timed(projection.PressureSolver, "solve", "ppe_solve", spent)

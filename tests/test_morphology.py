@@ -230,3 +230,73 @@ def test_detached_particles_are_those_outside_the_largest_body():
     cond[-4] = False
     assert detached_particles(pairs, cond) == 2
     assert detached_particles(pairs, np.zeros(len(x), bool)) == 0
+
+
+def _owned_radius(count, dim):
+    """Radius of the disc/ball that ``count`` particles of volume l0^dim fill."""
+    from dropsph.morphology import equivalent_radius
+
+    return equivalent_radius(count * L0 ** dim, dim)
+
+
+@pytest.mark.parametrize("dim, radius", [(2, 20), (3, 10)])
+def test_radial_structure_of_a_uniform_solid_disc_and_a_liquid_one(dim, radius):
+    from dropsph.morphology import radial_structure
+
+    x = ball(radius * L0, L0, dim)
+    solid = radial_structure(x, np.full(len(x), Phase.SOLID), L0)
+    assert abs(solid.radius_m / _owned_radius(len(x), dim) - 1) < 0.02
+    assert np.all(np.abs(solid.solid_fraction - 1) < 0.02) and solid.outer_shell_solid_fraction > 0.98
+    assert abs(solid.shell_thickness_m - solid.radius_m) < L0  # solid to the centre
+    assert solid.hollowness < 0.02 and solid.core_void_fraction < 0.02
+    liquid = radial_structure(x, np.full(len(x), Phase.LIQUID), L0)
+    assert np.all(liquid.solid_fraction == 0) and np.all(np.abs(liquid.liquid_fraction - 1) < 0.02)
+    assert liquid.shell_thickness_m == 0.0
+    assert liquid.hollowness > 0.98 and liquid.core_liquid_fraction > 0.98 and liquid.core_void_fraction < 0.02
+
+
+@pytest.mark.parametrize("dim, radius, shell", [(2, 20, 5), (2, 20, 8), (3, 10, 4)])
+def test_radial_structure_finds_a_solid_shell_of_known_thickness(dim, radius, shell):
+    """A liquid core inside a solid shell: the thickness is the owned shell's (outer minus inner
+    owned radius) within one spacing; the shell is solid and the core liquid."""
+    from dropsph.morphology import radial_structure
+
+    x = ball(radius * L0, L0, dim)
+    r = np.linalg.norm(x, axis=1)
+    phase = np.where(r > (radius - shell) * L0, Phase.SOLID, Phase.LIQUID).astype(np.int8)
+    got = radial_structure(x, phase, L0)
+    expected = _owned_radius(len(x), dim) - _owned_radius(int(np.sum(phase == Phase.LIQUID)), dim)
+    assert abs(got.shell_thickness_m - expected) < L0
+    assert got.outer_shell_solid_fraction > 0.98
+    assert got.core_liquid_fraction > 0.98 and got.hollowness > 0.98
+
+
+@pytest.mark.parametrize("dim, radius", [(2, 20), (3, 10)])
+def test_radial_structure_of_a_hollow_ring(dim, radius):
+    """Solid ring with an empty core (its particles gone): the core is void, the shell is the ring."""
+    from dropsph.morphology import radial_structure
+
+    x = ball(radius * L0, L0, dim)
+    r = np.linalg.norm(x, axis=1)
+    phase = np.where(r > 0.5 * radius * L0, Phase.SOLID, Phase.GAS).astype(np.int8)
+    got = radial_structure(x, phase, L0, core_fraction=0.4)
+    assert got.core_void_fraction > 0.98 and got.hollowness > 0.98
+    kept = int(np.sum(phase == Phase.SOLID))
+    inner = _owned_radius(len(x) - kept, dim)  # the hole the missing particles owned
+    assert abs(got.shell_thickness_m - (got.radius_m - inner)) < L0
+    assert abs(got.radius_m / _owned_radius(len(x), dim) - 1) < 0.02  # the envelope fills the hole
+    assert radial_structure(x, np.full(len(x), Phase.GAS), L0) is None
+
+
+def test_coordination_numbers_count_touching_bodies():
+    from dropsph.morphology import coordination_numbers
+
+    disc = ball(2.0 * L0, L0, 2)
+    chain = [disc + np.array([k * 4.0 * L0, 0.0]) for k in range(5)]  # touching neighbours (as in _two_discs)
+    lone = disc + np.array([0.0, 20.0 * L0])
+    x = np.vstack(chain + [lone])
+    body = np.concatenate([np.full(len(disc), k) for k in range(6)])
+    phase = np.full(len(x), Phase.SOLID, np.int8)
+    assert list(coordination_numbers(x, body, phase, L0)) == [1, 2, 2, 2, 1, 0]
+    assert list(solid_clusters(x, body, phase, L0)) == [5, 1]
+    assert coordination_numbers(x, np.full(len(x), -1), phase, L0).size == 0

@@ -94,7 +94,7 @@ def test_verlet_list_equals_the_cell_search_at_every_call(dim, boundaries, rng):
     """Particles drift (mirror planes kept, periodic ones wrapped) and some are removed as by
     evaporation: every list the Verlet list gives equals the fresh search's, field by field
     and in order, and it searched less often than it was asked."""
-    from dropsph.neighbours import VerletList
+    from dropsph.verlet import VerletList
 
     n, h = (800, 0.03) if dim == 2 else (1500, 0.06)
     x = rng.uniform(0, 1, (n, dim))
@@ -114,7 +114,7 @@ def test_verlet_list_equals_the_cell_search_at_every_call(dim, boundaries, rng):
 
 
 def test_verlet_list_searches_again_when_a_particle_moved_half_the_skin(rng):
-    from dropsph.neighbours import VerletList
+    from dropsph.verlet import VerletList
 
     x = rng.uniform(0, 1, (300, 2))
     verlet = VerletList(0.05, skin=0.02)

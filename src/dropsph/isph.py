@@ -31,7 +31,8 @@ import numpy as np
 import scipy.sparse as sp
 
 from .kernels import smoothing_length
-from .neighbours import Boundaries, VerletList, connected_groups
+from .neighbours import Boundaries, connected_groups
+from .verlet import VerletList
 from .operators import density_summation
 from .particles import Particles, Phase
 from .physics.capillarity import capillary_time_step, csf_acceleration, surface_curvature, without_net_force
@@ -124,7 +125,7 @@ class FlowSolver:
     def pairs_at(self, x, active):
         """Neighbour pairs at positions ``x`` among ``active`` particles; the last list is kept, so
         the time-step limit, the predictor and the evaporation of the previous step share it.
-        The pairs come from a Verlet list (:class:`~dropsph.neighbours.VerletList`), equal to a
+        The pairs come from a Verlet list (:class:`~dropsph.verlet.VerletList`), equal to a
         fresh cell search."""
         c = self._pairs_cache
         if c is not None and np.array_equal(c[0], x) and np.array_equal(c[1], active):

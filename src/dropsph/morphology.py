@@ -16,6 +16,16 @@ The paper judges its suspension runs (Figures 2 and 3) by eye: solids "stay wett
   is the pore share of the envelope; the pore-size distribution is the granulometry of the pore
   space (volume share reachable by a disc of diameter ``d``: the morphological opening, computed
   from distance maps; Münch & Holzer 2008), its volume-weighted mean the mean pore size.
+* **Radial structure** (:func:`radial_structure`): each envelope voxel takes the phase of its
+  nearest particle (void in holes wider than the closing disc); about the envelope's centroid,
+  with ``R`` its equivalent radius, the solid and liquid fractions of shells one spacing wide
+  (the radial solid-fraction profile against ``r / R``), the solid fraction of the outermost
+  shell, the shell thickness (the first run of shells from the outside with solid fraction
+  >= 0.5) and the core (``r < R / 2``): its void and liquid fractions and the hollowness
+  ``1 - phi_solid(core)``.
+* **Coordination number** (:func:`coordination_numbers`): how many other bodies each body
+  touches (touching as for the clusters); **shrinkage**: :func:`equivalent_radius` of the
+  envelope over the start's.
 * **Detached particles** (:func:`detached_particles`): condensed particles outside the droplet's
   largest body (bodies: chains of neighbours within the kernel support).  A liquid or solid
   particle flung out of the droplet counts; in a sound run it is 0.
@@ -43,16 +53,33 @@ def solid_clusters(x: np.ndarray, body: np.ndarray, phase: np.ndarray, spacing: 
 
     ``x`` (N, dim) m, ``body`` (N,) body index (-1: none), ``phase`` (N,); solid particles in no
     body are ignored."""
-    sel = (np.asarray(phase) == Phase.SOLID) & (np.asarray(body) >= 0)
-    if not np.any(sel):
+    graph = _contact_graph(x, body, phase, spacing, contact_spacings)
+    if graph.shape[0] == 0:
         return np.zeros(0, dtype=np.int64)
+    _, labels = connected_components(graph, directed=False)
+    return np.sort(np.bincount(labels))[::-1]
+
+
+def _contact_graph(x, body, phase, spacing, contact_spacings):
+    """Bodies (in order of their index) touching each other as a symmetric 0/1 sparse matrix."""
+    sel = (np.asarray(phase) == Phase.SOLID) & (np.asarray(body) >= 0)
     ids, b = np.unique(np.asarray(body)[sel], return_inverse=True)
+    if ids.size == 0:
+        return coo_matrix((0, 0)).tocsr()
     pairs = cKDTree(np.asarray(x)[sel]).query_pairs(contact_spacings * spacing, output_type="ndarray")
     a, c = b[pairs[:, 0]], b[pairs[:, 1]]
     keep = a != c
-    graph = coo_matrix((np.ones(int(keep.sum())), (a[keep], c[keep])), shape=(ids.size, ids.size))
-    _, labels = connected_components(graph, directed=False)
-    return np.sort(np.bincount(labels))[::-1]
+    graph = coo_matrix((np.ones(int(keep.sum())), (a[keep], c[keep])), shape=(ids.size, ids.size)).tocsr()
+    graph = ((graph + graph.T) > 0).astype(np.int64)
+    return graph
+
+
+def coordination_numbers(x: np.ndarray, body: np.ndarray, phase: np.ndarray, spacing: float,
+                         contact_spacings: float = 1.5) -> np.ndarray:
+    """Number of other solid bodies each body touches (touching as in :func:`solid_clusters`),
+    in the order of the body index; its mean is the structure's coordination number."""
+    graph = _contact_graph(x, body, phase, spacing, contact_spacings)
+    return np.asarray(graph.sum(axis=1)).ravel().astype(np.int64)
 
 
 def surface_solid_fraction(area: np.ndarray, phase: np.ndarray) -> float:
@@ -103,16 +130,32 @@ def voxelise(x: np.ndarray, radius: float, voxel: float, lower: np.ndarray, shap
     return img
 
 
-def pore_structure(x: np.ndarray, phase: np.ndarray, spacing: float, voxels_per_spacing: int = 4,
-                   closing_spacings: float = 2.0) -> PoreStructure:
-    """Porosity and pore-size distribution of the particle structure (see the module docstring)."""
+@dataclass
+class StructureImages:
+    """Voxel images of a particle structure: ``condensed``, ``solid``, ``closed`` (the condensed
+    set after the closing) and ``envelope`` (bool arrays of one shape), ``lower`` (dim,) m
+    (corner of the first voxel) and ``voxel`` m."""
+
+    condensed: np.ndarray
+    solid: np.ndarray
+    closed: np.ndarray
+    envelope: np.ndarray
+    lower: np.ndarray
+    voxel: float
+
+
+def structure_images(x: np.ndarray, phase: np.ndarray, spacing: float, voxels_per_spacing: int = 4,
+                     closing_spacings: float = 2.0) -> StructureImages | None:
+    """The images of the module docstring: each particle a disc/ball of its volume ``l0^dim``;
+    the envelope is the condensed set closed with a disc of ``closing_spacings * l0`` with its
+    holes filled.  None without condensed particles."""
     x = np.asarray(x, float)
     phase = np.asarray(phase)
     dim = x.shape[1]
     voxel = spacing / voxels_per_spacing
     cond = (phase == Phase.LIQUID) | (phase == Phase.SOLID)
     if not np.any(cond):
-        return PoreStructure(float("nan"), float("nan"), np.zeros(0), np.zeros(0), 0.0, voxel)
+        return None
     # a ball of the particle's volume l0^dim
     radius = spacing * ((1.0 / np.pi) ** 0.5 if dim == 2 else (3.0 / (4.0 * np.pi)) ** (1.0 / 3.0))
     if dim == 1:
@@ -123,9 +166,21 @@ def pore_structure(x: np.ndarray, phase: np.ndarray, spacing: float, voxels_per_
     condensed = voxelise(x[cond], radius, voxel, lower, shape)
     solid = voxelise(x[phase == Phase.SOLID], radius, voxel, lower, shape)
     close = int(round(closing_spacings * voxels_per_spacing))
-    envelope = ndimage.binary_closing(condensed, structure=_ball(close, dim)) if close > 0 else condensed
-    envelope = ndimage.binary_fill_holes(envelope | condensed)
-    pores = envelope & ~solid
+    closed = ndimage.binary_closing(condensed, structure=_ball(close, dim)) if close > 0 else condensed
+    closed = closed | condensed
+    envelope = ndimage.binary_fill_holes(closed)
+    return StructureImages(condensed, solid, closed, envelope, lower, voxel)
+
+
+def pore_structure(x: np.ndarray, phase: np.ndarray, spacing: float, voxels_per_spacing: int = 4,
+                   closing_spacings: float = 2.0) -> PoreStructure:
+    """Porosity and pore-size distribution of the particle structure (see the module docstring)."""
+    dim = np.asarray(x).shape[1]
+    img = structure_images(x, phase, spacing, voxels_per_spacing, closing_spacings)
+    if img is None:
+        return PoreStructure(float("nan"), float("nan"), np.zeros(0), np.zeros(0), 0.0, spacing / voxels_per_spacing)
+    voxel, envelope = img.voxel, img.envelope
+    pores = envelope & ~img.solid
     n_env, n_pore = int(envelope.sum()), int(pores.sum())
     cell = voxel**dim
     if n_pore == 0:
@@ -148,6 +203,105 @@ def pore_structure(x: np.ndarray, phase: np.ndarray, spacing: float, voxels_per_
     diameters = (2.0 * np.arange(len(share)) + 1.0) * voxel  # class midpoints
     mean = float(np.sum(share * diameters) / max(np.sum(share), 1e-300))
     return PoreStructure(float(n_pore / n_env), mean, diameters, share, n_env * cell, voxel)
+
+
+@dataclass
+class RadialStructure:
+    """Radial structure of a droplet about the centre of its envelope (:func:`radial_structure`).
+
+    ``radius_m`` R (largest distance of the envelope from its centre); per bin of ``r / R``
+    (``r_over_R``: bin centres): ``solid_fraction`` and ``liquid_fraction`` of the envelope's
+    volume (NaN where a bin holds no envelope); ``outer_shell_solid_fraction`` (the outermost
+    bin); ``shell_thickness_m``; ``core_void_fraction`` and ``core_liquid_fraction`` (of the
+    envelope within ``core_fraction * R``); ``hollowness`` = 1 - the core's solid fraction."""
+
+    radius_m: float
+    r_over_R: np.ndarray
+    solid_fraction: np.ndarray
+    liquid_fraction: np.ndarray
+    outer_shell_solid_fraction: float
+    shell_thickness_m: float
+    core_void_fraction: float
+    core_liquid_fraction: float
+    hollowness: float
+
+
+def radial_structure(x: np.ndarray, phase: np.ndarray, spacing: float, bins: int | None = None,
+                     shell_threshold: float = 0.5, core_fraction: float = 0.5, voxels_per_spacing: int = 4,
+                     closing_spacings: float = 2.0) -> RadialStructure | None:
+    """The radial solid-fraction profile, shell thickness and hollowness of a droplet.
+
+    Every voxel of the envelope (:func:`structure_images`) takes the phase of its nearest
+    condensed particle (a Voronoi tessellation of the particle centres, scipy.ndimage distance
+    transform) if it is in the closed set (the particles and the gaps narrower than the closing
+    disc) or that particle is within ``0.5 sqrt(dim) l0`` (the corner of its lattice cell); the
+    rest of the envelope, the enclosed holes, is void.  So a packed region of solid particles is
+    solid throughout and a hole wider than the closing disc is void.  About the envelope's centroid ``c``, with
+    ``R = max |x - c|`` over the envelope, ``bins`` shells of equal width in ``r / R`` (default:
+    one spacing wide) give the solid and liquid fractions ``phi_s(r) = V_solid / V_envelope``
+    of each shell.  Shell thickness: from the outside in, the first run of shells with
+    ``phi_s >= shell_threshold``, from its outer to its inner edge (0 if no shell reaches it).
+    Core: ``r < core_fraction * R``; ``hollowness = 1 - phi_s(core)`` (its liquid plus void
+    fraction).  None without condensed particles.  Lengths m."""
+    x = np.asarray(x, float)
+    phase = np.asarray(phase)
+    img = structure_images(x, phase, spacing, voxels_per_spacing, closing_spacings)
+    if img is None:
+        return None
+    dim = x.shape[1]
+    cond = (phase == Phase.LIQUID) | (phase == Phase.SOLID)
+    xc, solid_p = x[cond], phase[cond] == Phase.SOLID
+    # nearest particle of every voxel: the particles' centre voxels carry their index
+    label = np.full(img.envelope.shape, -1, dtype=np.int64)
+    idx = np.clip(np.floor((xc - img.lower) / img.voxel).astype(np.int64), 0, np.array(label.shape) - 1)
+    label[tuple(idx.T)] = np.arange(len(xc))
+    dist, nearest = ndimage.distance_transform_edt(label < 0, return_indices=True)
+    owner = label[tuple(nearest)]
+    filled = img.envelope & (img.closed | (dist * img.voxel <= 0.5 * np.sqrt(dim) * spacing))
+    solid = filled & solid_p[owner]
+    liquid = filled & ~solid_p[owner]
+    centres = img.lower + (np.stack(np.nonzero(img.envelope), axis=1) + 0.5) * img.voxel
+    centre = centres.mean(axis=0)
+    grids = np.meshgrid(*[img.lower[a] + (np.arange(img.envelope.shape[a]) + 0.5) * img.voxel for a in range(dim)],
+                        indexing="ij")
+    r = np.sqrt(sum((g - c) ** 2 for g, c in zip(grids, centre)))
+    radius = equivalent_radius(np.count_nonzero(img.envelope) * img.voxel ** dim, dim)
+    n_bins = int(bins) if bins is not None else max(1, int(round(radius / spacing)))
+    which = (r / radius * n_bins).astype(np.int64)
+    inside = img.envelope & (which < n_bins)
+    env_count = np.bincount(which[inside], minlength=n_bins).astype(float)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        phi_s = np.bincount(which[solid & inside], minlength=n_bins) / env_count
+        phi_l = np.bincount(which[liquid & inside], minlength=n_bins) / env_count
+    edges = np.linspace(0.0, radius, n_bins + 1)
+    thickness, k = 0.0, n_bins - 1
+    while k >= 0 and not phi_s[k] >= shell_threshold:
+        k -= 1
+    if k >= 0:
+        outer = edges[k + 1]
+        while k >= 0 and phi_s[k] >= shell_threshold:
+            k -= 1
+        thickness = float(outer - edges[k + 1])
+    core = img.envelope & (r < core_fraction * radius)
+    n_core = int(core.sum())
+    if n_core:
+        core_solid = np.count_nonzero(solid & core) / n_core
+        core_liquid = np.count_nonzero(liquid & core) / n_core
+        core_void = 1.0 - core_solid - core_liquid
+    else:
+        core_solid = core_liquid = core_void = float("nan")
+    return RadialStructure(radius, 0.5 * (edges[:-1] + edges[1:]) / radius, phi_s, phi_l, float(phi_s[-1]), thickness,
+                           float(core_void), float(core_liquid), float(1.0 - core_solid))
+
+
+def equivalent_radius(envelope_volume: float, dim: int) -> float:
+    """Radius of the disc (2-D, volume per unit depth) or ball (3-D) of ``envelope_volume`` [m^dim];
+    its ratio to the start's is the droplet's shrinkage."""
+    if dim == 2:
+        return float(np.sqrt(envelope_volume / np.pi))
+    if dim == 3:
+        return float((3.0 * envelope_volume / (4.0 * np.pi)) ** (1.0 / 3.0))
+    return 0.5 * float(envelope_volume)
 
 
 def detached_particles(pairs: PairList, condensed: np.ndarray) -> int:

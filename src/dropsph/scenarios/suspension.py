@@ -18,7 +18,13 @@ cover the surface), ``surface_solid_fraction``, ``solid_cluster_count``, ``mean_
 
 The summary adds ``first_period_end_s``: the first output time at which the normalised drying
 rate falls below ``morphology.first_period_threshold`` (NaN while it has not),
-``detached_particles_max``, the largest ``detached_particles`` of any row, and the capillarity
+``detached_particles_max``, the largest ``detached_particles`` of any row; the structure at the
+end (:func:`~dropsph.morphology.radial_structure`, :func:`~dropsph.morphology.coordination_numbers`):
+``outer_shell_solid_fraction`` (solid share of the outermost spacing of the envelope),
+``shell_thickness_m`` (solid fraction >= 0.5 from the outside in), ``hollowness`` (1 - the solid
+share within half the radius), ``core_void_fraction``, ``coordination_number`` (mean number
+of solids each solid touches), ``shrinkage`` (the envelope's equivalent radius over the
+start's), ``radial_solid_fraction`` (per spacing-wide shell, ``r_over_R``); and the capillarity
 against the drying (:func:`capillarity_summary`): ``surface_tension_N_m``, ``drying_velocity_m_s``,
 ``capillary_number`` (``mu U / sigma``), ``capillary_time_s`` (``sqrt(rho R^3 / sigma)``) and
 ``capillary_over_drying_time`` (over ``R / U``), and the same with water's surface tension
@@ -33,7 +39,8 @@ from ..config import Case
 from ..isph import FlowModels, FlowSolver
 from ..lattice import ball
 from ..loop import grown_box
-from ..morphology import detached_particles, pore_structure, solid_clusters, surface_solid_fraction
+from ..morphology import (coordination_numbers, detached_particles, equivalent_radius, pore_structure, radial_structure,
+                          solid_clusters, surface_solid_fraction)
 from ..particles import Particles, Phase
 from ..physics.capillarity import capillary_numbers
 from ..physics.evaporation import ScaledEvaporation, scaled_flux
@@ -42,7 +49,8 @@ from ..physics.surface import surface_areas
 from .base import ALL, CaseJob, Scenario, check_radius_spacings
 
 MORPHOLOGY_KEYS = ("liquid_mass_fraction", "porosity", "mean_pore_size_m", "solid_cluster_count", "mean_cluster_size",
-                   "largest_cluster", "surface_solid_fraction", "first_period_end_s")
+                   "largest_cluster", "surface_solid_fraction", "first_period_end_s", "outer_shell_solid_fraction",
+                   "shell_thickness_m", "hollowness", "core_void_fraction", "coordination_number", "shrinkage")
 
 
 def suspension_particles(radius_spacings: float = 20.0, spacing: float = 0.25e-3, solid_diameter_spacings: float = 4.0,
@@ -149,6 +157,8 @@ class SuspensionJob(CaseJob):
         self.flux = scaled_flux(p.spacing, case.flow.density_kg_m3, layers=case.drying.layers_per_s)
         self.last = None
         self.capillarity = capillarity_summary(case)
+        mo = case.morphology
+        self.envelope0 = pore_structure(p.x, p.phase, p.spacing, mo.voxels_per_spacing, mo.closing_spacings).envelope_volume
 
     def evaporated(self) -> float:
         ev = self.model.models.evaporation
@@ -207,6 +217,22 @@ class SuspensionJob(CaseJob):
         last = rows[-1]
         sizes, pores = self.sizes, self.pores
         t = [r["t_s"] for r in rows]
+        radial = radial_structure(p.x, p.phase, p.spacing, voxels_per_spacing=mo.voxels_per_spacing,
+                                  closing_spacings=mo.closing_spacings)
+        contacts = coordination_numbers(p.x, p.body, p.phase, p.spacing, mo.contact_spacings)
+        dim = p.x.shape[1]
+        envelope0 = self.__dict__.get("envelope0", float("nan"))  # NaN for a checkpoint written without it
+        structure = {
+            "outer_shell_solid_fraction": radial.outer_shell_solid_fraction if radial else float("nan"),
+            "shell_thickness_m": radial.shell_thickness_m if radial else float("nan"),
+            "hollowness": radial.hollowness if radial else float("nan"),
+            "core_void_fraction": radial.core_void_fraction if radial else float("nan"),
+            "coordination_number": float(contacts.mean()) if contacts.size else float("nan"),
+            "shrinkage": (equivalent_radius(pores.envelope_volume, dim) / equivalent_radius(envelope0, dim)
+                          if envelope0 > 0 else float("nan")),
+            "radial_solid_fraction": {"r_over_R": [float(v) for v in radial.r_over_R] if radial else [],
+                                      "solid_fraction": [float(v) for v in radial.solid_fraction] if radial else []},
+        }
         return {
             "case": case.name, "model": case.model, "t_end_s": float(last["t_s"]),
             "liquid_mass_fraction": last["liquid_mass_fraction"],
@@ -222,7 +248,7 @@ class SuspensionJob(CaseJob):
             "pore_size_distribution": {"diameter_m": [float(v) for v in pores.pore_diameters_m],
                                        "volume_fraction": [float(v) for v in pores.pore_volume_fraction]},
             "final_T_surface_K": float(case.initial.temperature_K), "final_T_mean_K": float(case.initial.temperature_K),
-            "steps": self.model.steps, "particles": self.model.p.n, **self.capillarity,
+            "steps": self.model.steps, "particles": self.model.p.n, **structure, **self.capillarity,
         }
 
 
