@@ -202,17 +202,17 @@ class FlowSolver:
         else:
             raise ValueError(f"ppe must be 'exact' or 'shao-lo', got {m.ppe!r}")
         b = np.where(free, 0.0, -vol * rhs)
-        enclosed = not np.any(free)
+        enclosed = bool(np.any(active)) and not np.any(free & active)
         if enclosed:
             # the pressure of an enclosed liquid is defined up to a constant: the right-hand side
-            # loses its mean (its component along the constant) and a tiny diagonal shift makes the
-            # matrix regular for the direct solve (relative change of the solution ~1e-12)
-            b = b - b.mean()
+            # loses its mean over the liquid (its component along the constant) and a tiny diagonal
+            # shift makes the matrix regular for the direct solve (relative change of the solution ~1e-12)
+            b = np.where(free, 0.0, b - b[~free].mean())
             A = (A + sp.identity(A.shape[0], format="csr") * (1e-12 * A.diagonal().max())).tocsr()
         pres = m.solver.solve(A, b, x0=np.where(free, 0.0, self.pressure), symmetric=renormal is None)
         pres = np.where(free, 0.0, pres)
         if enclosed:
-            pres = pres - pres.mean()
+            pres = np.where(free, 0.0, pres - pres[~free].mean())
         a_p = renormalised_rows(pressure_acceleration(pres, self.flow_mass, p.rho, pairs_s), renormal)
         if renormal is not None:
             # renormalised free-surface rows do not cancel pairwise: the net force of pressure and
