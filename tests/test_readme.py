@@ -22,7 +22,7 @@ def test_user_guide_covers_every_case_and_command():
     for name in cases.names():
         assert f"`{name}`" in guide, f"docs/guide.md does not describe the case {name}"
     shown = set(re.findall(r"dropsph (\w+)", guide))
-    for cmd in ("cases", "run", "sweep", "validate", "figure", "compare", "calibrate", "rve", "movie"):
+    for cmd in ("cases", "run", "sweep", "ensemble", "validate", "figure", "compare", "calibrate", "rve", "movie"):
         assert cmd in shown, f"docs/guide.md does not show dropsph {cmd}"
 
 

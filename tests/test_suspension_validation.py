@@ -1,27 +1,37 @@
-"""Long validation (``make validate``): the paper's claims on the suspension droplets (Figures 2, 3).
+"""Long validation (``make validate``): the paper's claims on the suspension droplets (Figures 2, 3)
+as significant differences between ensembles.
 
-``make validate`` runs ``dropsph validate suspension`` and passes its record through
-``DROPSPH_SUSPENSION_RECORD``; run alone, the test makes its own (five 2-s runs: the four cases
-and ``suspension-small-weak`` with ``flow.liquid_solid`` changed by 0.1 %).
+``make validate`` runs ``dropsph validate suspension --members 8`` and passes its record through
+``DROPSPH_SUSPENSION_RECORD``; run alone, the test makes its own (five ensembles of eight 2-s
+runs and ``suspension-small-weak`` with ``flow.liquid_solid`` changed by 0.1 %).
 """
 
 import json
+import math
 import os
 from pathlib import Path
 
 import pytest
 
-from dropsph.validation import validate_suspension
+from dropsph.suspension_validation import CONTROL, SUSPENSION, validate_suspension
 
 pytestmark = pytest.mark.validation
 
 
 def test_suspension_claims_of_the_paper(tmp_path):
     path = os.environ.get("DROPSPH_SUSPENSION_RECORD")
-    record = json.loads(Path(path).read_text()) if path else validate_suspension(tmp_path)
-    assert len(record["checks"]) == 14  # 9 distinct claims, 5 runs that must finish with no particle detached
-    robust = [c for c in record["checks"] if "finishes without a numerical failure" in c["name"]]
-    assert len(robust) == 5 and any("perturbed" in c["name"] for c in robust)
+    record = json.loads(Path(path).read_text()) if path else validate_suspension(tmp_path, members=8)
+    assert record["members"] >= 8
+    claims = [c for c in record["checks"] if "difference_ci95" in c]
+    robust = [c for c in record["checks"] if "without a numerical failure" in c["name"]]
+    assert len(claims) == 9 and len(robust) == 6 and len(record["checks"]) == 15
+    assert any("perturbed" in c["name"] for c in robust)
+    for c in claims:  # every claim reported with both means, both intervals and the difference's interval
+        assert c["n_a"] >= 8 and c["n_b"] >= 8, c
+        for key in ("ci95_a", "ci95_b", "difference_ci95"):
+            assert all(math.isfinite(v) for v in c[key]), c
+        assert c["passed"] == (c["difference_ci95"][0] > 0 if c["relation"] == ">" else c["difference_ci95"][1] < 0)
+    assert set(record["ensembles"]) == set(SUSPENSION) | {CONTROL[0]}
     failed = [c for c in record["checks"] if not c["passed"]]
     assert not failed, failed
-    assert Path(record["figure"]).stat().st_size > 10_000
+    assert Path(record["figure"]).stat().st_size > 10_000 and Path(record["drying_figure"]).stat().st_size > 10_000

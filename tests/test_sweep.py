@@ -9,6 +9,7 @@ import time
 from pathlib import Path
 
 import pytest
+from processes import dask_workers
 
 SWEEP = """
 base = "suspension-small-weak"
@@ -41,19 +42,6 @@ def _table(path: Path) -> list[dict]:
         return list(csv.DictReader(f))
 
 
-def _children(pid: int) -> list[int]:
-    out = []
-    for d in Path("/proc").iterdir():
-        if d.name.isdigit():
-            try:
-                ppid = int((d / "stat").read_text().rsplit(")", 1)[1].split()[1])
-            except (OSError, IndexError, ValueError):
-                continue
-            if ppid == pid:
-                out.append(int(d.name))
-    return out
-
-
 def _finished(out: Path) -> list[Path]:
     return sorted(p for p in out.glob("runs/*/summary.json") if not p.parent.name.endswith(".partial"))
 
@@ -70,7 +58,7 @@ def _sweep_with_a_killed_worker(tmp_path):
     while not list(out.glob("runs/*.partial/history.csv")) and time.monotonic() < deadline:
         time.sleep(0.05)
     busy = [p.parent.name.removesuffix(".partial") for p in out.glob("runs/*.partial/history.csv")]
-    workers = [c for c in _children(proc.pid) if b"multiprocessing" in Path(f"/proc/{c}/cmdline").read_bytes()]
+    workers = dask_workers(proc.pid)
     assert len(workers) >= 2, "expected two worker processes"
     os.kill(workers[0], signal.SIGKILL)
     return cmd, out, proc, busy

@@ -4,7 +4,7 @@ run that stopped fails with its reason), and no stale record after a validation 
 
 import pytest
 
-from dropsph.validation import PERTURBED, robustness_check
+from dropsph.suspension_validation import PERTURBED, robustness_check
 
 
 def test_a_finished_run_without_detached_particles_passes():
@@ -33,7 +33,7 @@ def test_the_perturbation_is_a_tenth_of_a_percent_of_the_weak_factor():
 
 
 def test_check_lines_show_the_number_or_the_reason():
-    from dropsph.validation import check_line
+    from dropsph.suspension_validation import check_line
 
     ok = check_line(robustness_check("case", {"t_end_s": 2.0, "detached_particles_max": 0}, 2.0))
     assert ok.startswith("PASS") and ok.rstrip().endswith("0 == 0")
@@ -48,6 +48,8 @@ def test_a_validation_that_fails_leaves_no_old_record(which, tmp_path, monkeypat
     """Each validation removes its old ``validation.json`` when it starts, so a re-run that stops
     cannot leave an earlier passing record for ``make validate``'s test step to read."""
     import dropsph.capillarity_validation as capillarity
+    import dropsph.suspension_validation as suspension
+    import dropsph.sweep as sweep
     import dropsph.validation as validation
 
     def broken(*args, **kwargs):
@@ -58,47 +60,93 @@ def test_a_validation_that_fails_leaves_no_old_record(which, tmp_path, monkeypat
     if which == "capillarity":
         monkeypatch.setattr(capillarity, "capillarity_checks", broken)
         run = capillarity.validate_capillarity
+    elif which == "suspension":
+        monkeypatch.setattr(sweep, "run_cases", broken)
+        run = suspension.validate_suspension
     else:
         monkeypatch.setattr(validation, "run_case", broken)
-        run = validation.validate_fig1 if which == "fig1" else validation.validate_suspension
+        run = validation.validate_fig1
     with pytest.raises(RuntimeError, match="stopped"):
         run(tmp_path)
     assert not record.exists()
 
 
-def _fake_results(lowest_small_strong: float):
-    """Four suspension results with hand-made histories and summaries (the claims' inputs)."""
-    from types import SimpleNamespace
+def _ensemble(case, values: dict, lowest: float = 0.3, members: int = 8, stage_values: dict | None = None):
+    """A hand-made ensemble record of ``case``: member k's summary value of each key is
+    ``values[key] (1 + 0.01 k)``, its history falls to liquid fraction ``lowest`` and holds
+    ``stage_values`` (with the same spread) on every row."""
+    summaries, histories = [], []
+    for k in range(members):
+        summaries.append({key: v * (1 + 0.01 * k) for key, v in values.items()})
+        fractions = [1.0, 0.8, 0.6, 0.5, 0.4, lowest] if lowest <= 0.4 else [1.0, 0.8, lowest]
+        histories.append([{"t_s": 0.5 * i, "liquid_mass_fraction": f,
+                           **{key: v * (1 + 0.01 * k) for key, v in (stage_values or {}).items()}}
+                          for i, f in enumerate(fractions)])
+    return {"case": case, "members": members, "summaries": summaries, "histories": histories, "failed": []}
 
-    from dropsph.validation import SUSPENSION
 
-    def run(clusters, size, porosity, pore, crust, lowest):
-        fractions = [1.0, 0.8, 0.6, 0.5, lowest] if lowest <= 0.5 else [1.0, 0.8, lowest]
-        rows = [{"t_s": 0.5 * k, "liquid_mass_fraction": f, "normalised_drying_rate": 1.0 if k < 2 else 0.3,
-                 "surface_solid_fraction": crust} for k, f in enumerate(fractions)]
-        summary = {"solid_cluster_count": clusters, "mean_cluster_size": size, "porosity": porosity,
-                   "mean_pore_size_m": pore}
-        return SimpleNamespace(history=rows, summary=summary)
+def _fake_ensembles(lowest_small_strong: float = 0.3, weak_porosity: float = 0.59):
+    from dropsph.suspension_validation import CONTROL, SUSPENSION
 
     ls, lw, ss, sw = SUSPENSION
-    return {ls: run(18, 1.2, 0.56, 8e-4, 0.3, 0.3), lw: run(9, 2.3, 0.59, 9e-4, 0.3, 0.3),
-            ss: run(31, 2.0, 0.5, 5e-4, 0.45, lowest_small_strong), sw: run(3, 20.0, 0.5, 5e-4, 0.55, 0.37)}
+    rate = {"normalised_drying_rate": 0.3, "surface_solid_fraction": 0.3}
+    return {ls: _ensemble(ls, {"solid_cluster_count": 18, "porosity": 0.56, "mean_pore_size_m": 8e-4}, stage_values=rate),
+            lw: _ensemble(lw, {"solid_cluster_count": 9, "porosity": weak_porosity, "mean_pore_size_m": 9e-4},
+                          stage_values=rate),
+            ss: _ensemble(ss, {"solid_cluster_count": 31}, lowest_small_strong,
+                          stage_values={"normalised_drying_rate": 0.3, "surface_solid_fraction": 0.45}),
+            sw: _ensemble(sw, {"solid_cluster_count": 3}, 0.37,
+                          stage_values={"normalised_drying_rate": 0.3, "surface_solid_fraction": 0.55}),
+            CONTROL[0]: _ensemble(CONTROL[0], {}, 0.3, stage_values={"normalised_drying_rate": 1.0})}
 
 
-def test_the_claims_compare_the_runs_as_recorded():
-    from dropsph.validation import suspension_checks
+def test_the_claims_compare_the_ensembles_with_welch_intervals():
+    from dropsph.suspension_validation import suspension_claims
 
-    checks = suspension_checks(_fake_results(0.3))
+    checks = suspension_claims(_fake_ensembles())
     assert len(checks) == 9 and all(c["passed"] for c in checks), [c for c in checks if not c["passed"]]
     assert not any("mean size" in c["name"] for c in checks)  # implied by the cluster count
+    count = checks[0]
+    assert abs(count["measured"] - 18 * 1.035) < 1e-12 and abs(count["against"] - 9 * 1.035) < 1e-12  # the means
+    assert count["n_a"] == count["n_b"] == 8 and abs(count["difference"] - 9 * 1.035) < 1e-12
+    assert 0 < count["difference_ci95"][0] < count["difference"] < count["difference_ci95"][1]
+    lo, hi = count["ci95_a"]
+    assert lo < count["measured"] < hi
 
 
-def test_a_stage_that_a_run_never_reached_fails_the_claim_with_that_reason():
-    from dropsph.validation import _at_liquid_fraction, suspension_checks
+def test_a_claim_whose_interval_includes_zero_is_reported_not_significant():
+    from dropsph.suspension_validation import suspension_claims
+
+    dense = suspension_claims(_fake_ensembles(weak_porosity=0.5605))[2]  # weak's porosity barely above strong's
+    assert "denser product" in dense["name"] and dense["measured"] < dense["against"]
+    assert dense["difference_ci95"][0] < 0 < dense["difference_ci95"][1]
+    assert not dense["passed"] and dense["reason"].startswith("not significant")
+    wrong = suspension_claims(_fake_ensembles(weak_porosity=0.50))[2]  # the other sign, significantly
+    assert not wrong["passed"] and wrong["difference_ci95"][0] > 0
+
+
+def test_a_stage_that_a_member_never_reached_fails_the_claim_with_that_reason():
+    from dropsph.ensemble import stage_rows
+    from dropsph.suspension_validation import suspension_claims
 
     rows = [{"liquid_mass_fraction": f, "x": k} for k, f in enumerate((1.0, 0.7, 0.55))]
-    assert _at_liquid_fraction(rows, "x", 0.6) == 2.0
-    assert _at_liquid_fraction(rows, "x", 0.5) is None  # not the last row
-    crust = [c for c in suspension_checks(_fake_results(0.62)) if "partial crust" in c["name"]][0]
+    assert stage_rows(rows, (0.6,))[0.6]["x"] == 2
+    assert stage_rows(rows, (0.5,))[0.5] is None  # not the last row
+    crust = [c for c in suspension_claims(_fake_ensembles(0.62)) if "partial crust" in c["name"]][0]
     assert not crust["passed"]
-    assert crust["reason"] == "suspension-small-strong never reached liquid fraction 0.5 (lowest 0.62)"
+    assert crust["reason"].startswith("suspension-small-strong: member 0 (lowest 0.62), member 1 (lowest 0.62)")
+    assert crust["reason"].endswith("never reached liquid fraction 0.5")
+
+
+def test_an_ensemble_with_a_failed_member_fails_its_robustness_check():
+    from dropsph.suspension_validation import ensemble_robustness
+
+    e = _ensemble("c", {"t_end_s": 2.0, "detached_particles_max": 0}, members=3)
+    assert ensemble_robustness("c", e, 2.0)["passed"]
+    e["failed"] = [{"member": "003", "error": "NumericalFailure: a liquid particle left the droplet"}]
+    check = ensemble_robustness("c", e, 2.0)
+    assert not check["passed"] and "member 003: NumericalFailure" in check["reason"]
+    e = _ensemble("c", {"t_end_s": 2.0, "detached_particles_max": 0}, members=3)
+    e["summaries"][1]["detached_particles_max"] = 2
+    check = ensemble_robustness("c", e, 2.0)
+    assert not check["passed"] and check["measured"] == 2

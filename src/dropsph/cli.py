@@ -1,4 +1,4 @@
-"""Command-line interface: ``dropsph cases | run | sweep | validate | figure | compare | calibrate | rve | movie``; a thin
+"""Command-line interface: ``dropsph cases | run | sweep | ensemble | validate | figure | compare | calibrate | rve | movie``; a thin
 layer on the Python API (the analysis commands are in :mod:`dropsph.commands`)."""
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ from pathlib import Path
 
 from . import cases, commands
 from .commands import floats, within
-from .config import CaseError, apply_override, resolve
+from .config import CaseError, apply_override, overrides_of, resolve
 from .loop import Interrupted, NumericalFailure
 from .scenarios import read_case_file, scenario_of, validate
 from .version import __version__
@@ -72,18 +72,59 @@ def _cmd_sweep(args) -> int:
     return 1 if failed else 0
 
 
+def _count(name: str, text: str) -> int:
+    """The whole number of an integer option, else a one-line CaseError."""
+    try:
+        return int(text, 10)
+    except (TypeError, ValueError):
+        raise CaseError(f"{name}: must be a whole number, got '{text}'") from None
+
+
+def _cmd_ensemble(args) -> int:
+    from .ensemble import run_ensemble
+
+    members = _count("--members", args.members)
+    workers = _count("--workers", args.workers)
+    record = run_ensemble(args.case, members, args.out, overrides=overrides_of(args.set), scheduler=args.scheduler,
+                          workers=workers)
+    folder = Path(record["figure"]).parent
+    print(f"{record['finished']} of {record['members']} members finished; table: {folder / 'ensemble.csv'}")
+    for key in scenario_of(validate(resolve(args.case))).summary_keys:
+        d = record["summary"].get(key)
+        if d and d["n"] >= 2:
+            print(f"{key:26s} {d['mean']:.5g}  95 % CI [{d['ci95'][0]:.5g}, {d['ci95'][1]:.5g}]  (n = {d['n']})")
+    print(f"record: {folder / 'ensemble.json'}")
+    print(f"figure: {record['figure']}")
+    return 1 if record["failed"] else 0
+
+
 def _cmd_validate(args) -> int:
-    from .validation import check_line, validate_fig1, validate_suspension
+    from .validation import validate_fig1
 
     if args.which == "suspension":
+        from .suspension_validation import check_line, validate_suspension
+
+        if args.resolutions:
+            raise CaseError("validate suspension: --resolutions does not apply (use --set geometry.spacing_m=...)")
+        members = _count("--members", args.members or "8")
+        workers = _count("--workers", args.workers or "2")
+        if not 2 <= members <= 1000:
+            raise CaseError(f"--members: the claims' intervals need 2 to 1000 members per case, got {members}")
+        if workers < 1:
+            raise CaseError(f"--workers: must be >= 1, got {workers}")
+        for s in args.set or []:
+            apply_override({}, s)  # a malformed --set is refused before anything runs
         args.out = args.out or "results/validate-suspension"
-        record = validate_suspension(args.out, progress=not args.quiet and sys.stderr.isatty(), overrides=args.set or [])
+        record = validate_suspension(args.out, members=members, workers=workers, scheduler=args.scheduler,
+                                     overrides=args.set or [])
         for c in record["checks"]:
             print(check_line(c))
-        if "figure" in record:
-            print(f"figure: {record['figure']}")
+        print(f"figure: {record['figure']}")
+        print(f"drying: {record['drying_figure']}")
         print(f"record: {Path(args.out) / 'validation.json'}")
         return 0 if record["passed"] else 1
+    if args.members or args.workers or args.scheduler:
+        raise CaseError(f"validate {args.which}: --members, --workers and --scheduler apply to the suspension validation only")
     if args.which == "capillarity":
         if args.set or args.resolutions:
             raise CaseError("validate capillarity: --set and --resolutions do not apply (its drops are fixed)")
@@ -136,12 +177,23 @@ def main(argv=None) -> int:
     p.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler address (default: a LocalCluster here)")
     p.add_argument("--workers", type=int, default=2, help="worker processes of the LocalCluster (default 2)")
     p.set_defaults(func=_cmd_sweep)
+    p = sub.add_parser("ensemble", help="the same case N times with different seeds on Dask: means and 95 % intervals")
+    p.add_argument("case", help="built-in case name or case file (with random inputs, e.g. random.jitter_spacings)")
+    p.add_argument("--members", required=True, help="number of members (2 or more); member k uses random.seed + k")
+    p.add_argument("--out", help="ensemble folder (default ensembles/<case>)")
+    p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a case key, e.g. random.jitter_spacings=0.05")
+    p.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler address (default: a LocalCluster here)")
+    p.add_argument("--workers", default="2", help="worker processes of the LocalCluster (default 2)")
+    p.set_defaults(func=_cmd_ensemble)
     p = sub.add_parser("validate", help="validate SPH against the 1-D model (fig1), the paper's suspension claims (suspension) "
                                         "or capillary theory (capillarity)")
     p.add_argument("which", help="fig1, suspension or capillarity")
     p.add_argument("--out", help="output folder (default results/validate-<which>)")
     p.add_argument("--resolutions", help="comma-separated extra SPH resolutions in particles per radius, e.g. 8,10,14")
     p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a key in every case of the validation")
+    p.add_argument("--members", help="suspension: ensemble members per case (default 8)")
+    p.add_argument("--workers", help="suspension: worker processes of the LocalCluster (default 2)")
+    p.add_argument("--scheduler", metavar="ADDRESS", help="suspension: Dask scheduler address (default: a LocalCluster here)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_validate)
     p = sub.add_parser("figure", help="a run's own figures again, or snapshot rows (0, 75, 500, 1000, 2000 ms) and "

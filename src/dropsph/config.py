@@ -38,6 +38,7 @@ class Geometry(_Section):
     width_spacings: int = Field(4, ge=4, le=64, description="basin column width in spacings (periodic sideways)")
     solid_diameter_spacings: float = Field(4.0, ge=1, le=20, description="suspension: diameter of each solid disc, spacings")
     solid_pitch_spacings: float = Field(7.0, ge=1, le=40, description="suspension: distance between solid centres on their square lattice, spacings (sets the solid fraction)")
+    solids: bool = Field(True, description="suspension: place the solid discs (false: a liquid disc without solids, the control of the drying rate)")
 
 
 class Flow(_Section):
@@ -90,6 +91,14 @@ class Porous(_Section):
     pitch_small_spacings: float = Field(6.0, gt=0, le=100, description="distance between disc centres on the small-pore side, spacings")
     speedup: float = Field(500.0, ge=1, le=1e5, description="drying-rate scaling: the liquid's water density is water's divided by this (paper: 'scaled again')")
     move_gas: bool = Field(False, description="move the gas particles with weakly compressible SPH (liquid and solids as boundaries); converted in place they stay at rest, so off by default")
+
+
+class Random(_Section):
+    """Seeded randomness of the initial state (suspension): what the members of an ensemble vary."""
+
+    seed: int = Field(0, ge=0, le=2**63 - 1, strict=True, description="seed of the random generator (numpy PCG64); member k of an ensemble uses seed + k")
+    solid_placement: Literal["lattice", "random"] = Field("lattice", description="solid discs on the square lattice of geometry.solid_pitch_spacings, or as many discs at random lattice nodes (random sequential addition, no two closer than one diameter plus one spacing)")
+    jitter_spacings: float = Field(0.0, ge=0, le=0.25, description="random displacement of each liquid particle and of each solid disc as a whole, uniform within +-this in each axis, spacings (0: none)")
 
 
 class Initial(_Section):
@@ -170,6 +179,7 @@ class Case(_Section):
     flow: Flow = Flow()
     drying: Drying = Drying()
     morphology: Morphology = Morphology()
+    random: Random = Random()
     initial: Initial = Initial()
     gas: Gas = Gas()
     transfer: Transfer = Transfer()
@@ -263,6 +273,21 @@ def apply_override(data: dict, assignment: str) -> dict:
     except tomllib.TOMLDecodeError:
         value = raw.strip()
     return set_key(data, key.strip(), value)
+
+
+def overrides_of(assignments) -> dict:
+    """``key.sub=value`` assignments (as :func:`apply_override` parses them) as a dict of dotted
+    keys, ``{"flow.liquid_solid": 0.9}``, the form :func:`dropsph.scenarios.with_overrides` takes."""
+    data: dict = {}
+    for a in assignments or []:
+        apply_override(data, a)
+
+    def flat(node: dict, prefix: str) -> dict:
+        out = {}
+        for k, v in node.items():
+            out.update(flat(v, f"{prefix}{k}.") if isinstance(v, dict) else {f"{prefix}{k}": v})
+        return out
+    return flat(data, "")
 
 
 def set_key(data: dict, key: str, value) -> dict:

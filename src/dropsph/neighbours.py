@@ -182,6 +182,13 @@ def _search(x3, n_query, r_cut, lo, size, nc, order, start, fill, indptr, out_j)
             indptr[i + 1] = cnt
 
 
+def padded3(x: np.ndarray) -> np.ndarray:
+    """``x`` (M, dim) as (M, 3) with zeros in the missing axes (the cell search's layout)."""
+    x3 = np.zeros((x.shape[0], 3))
+    x3[:, :x.shape[1]] = x
+    return x3
+
+
 def neighbour_lists(x: np.ndarray, r_cut: float, n_query: int | None = None) -> tuple[np.ndarray, np.ndarray]:
     """CSR neighbour lists: for each of the first ``n_query`` points, all other points within ``r_cut``.
 
@@ -189,10 +196,9 @@ def neighbour_lists(x: np.ndarray, r_cut: float, n_query: int | None = None) -> 
     are ``j[indptr[i]:indptr[i + 1]]`` (indices into ``x``, excluding ``i`` itself).
     """
     x = np.asarray(x, dtype=float)
-    m, dim = x.shape
+    m = x.shape[0]
     nq = m if n_query is None else int(n_query)
-    x3 = np.zeros((m, 3))
-    x3[:, :dim] = x
+    x3 = padded3(x)
     if m == 0:
         return np.zeros(nq + 1, dtype=np.int64), np.zeros(0, dtype=np.int64)
     lo, size, nc = _cell_grid(x3, float(r_cut), m)

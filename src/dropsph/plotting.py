@@ -165,6 +165,39 @@ def suspension_history_figure(runs: dict, path: Path) -> None:
     plt.close(fig)
 
 
+ENSEMBLE_LABELS = {"liquid_mass_fraction": "liquid mass fraction", "normalised_drying_rate": "drying rate / liquid-disc rate",
+                   "surface_solid_fraction": "surface solid fraction", "solid_cluster_count": "solid clusters",
+                   "porosity": "porosity", "mean_pore_size_m": "mean pore size / mm"}
+
+
+def ensemble_figure(records: dict, path: Path) -> None:
+    """Mean history curves of ensembles with their 95 % confidence bands, one panel per column of
+    :data:`ENSEMBLE_LABELS`.  ``records[label]`` = an ``ensemble.json`` record
+    (:func:`dropsph.ensemble.run_ensemble`); a panel without data is left empty."""
+    keys = list(ENSEMBLE_LABELS)
+    fig, ax = plt.subplots(2, 3, figsize=(11.5, 6.6))
+    ax = ax.ravel()
+    for label, rec in records.items():
+        h = rec.get("history", {})
+        t = np.asarray(h.get("t_s", []), float)
+        for a, k in zip(ax, keys):
+            if k not in h or t.size == 0:
+                continue
+            scale = 1e3 if k.endswith("_m") else 1.0
+            mean = np.asarray(h[k]["mean"], float) * scale
+            low, high = (np.asarray(h[k][b], float) * scale for b in ("ci95_low", "ci95_high"))
+            first = 1 if k == "normalised_drying_rate" else 0  # no rate before the first interval
+            line, = a.plot(t[first:], mean[first:], label=f"{label} (n = {rec.get('finished', '?')})")
+            a.fill_between(t[first:], low[first:], high[first:], color=line.get_color(), alpha=0.25, lw=0)
+    for a, k in zip(ax, keys):
+        a.set(xlabel="t / s", ylabel=ENSEMBLE_LABELS[k])
+    ax[0].legend(fontsize=7)
+    fig.suptitle("ensemble means with 95 % confidence bands", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def crust_figure(runs: dict, path: Path) -> None:
     """The two-period drying curve of crust runs (``runs[label] = history rows``): water mass and
     temperature against time, evaporation rate against moisture (kg water per kg solid)."""

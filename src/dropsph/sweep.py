@@ -156,24 +156,17 @@ def _cluster(scheduler: str | None, workers: int):
     return Client(cluster), cluster
 
 
-def run_sweep(path: str | Path, out: str | Path | None = None, scheduler: str | None = None, workers: int = 2,
-              log=print) -> list[dict]:
-    """Run the sweep file ``path`` into ``out`` (default ``sweeps/<file stem>``); returns the rows of
-    ``sweep.csv``.  See the module docstring."""
+def run_cases(cases: list, scheduler: str | None = None, workers: int = 2, log=print, label: str = "run") -> dict[int, dict]:
+    """Run every ``(case, folder)`` of ``cases`` as one Dask task (:func:`run_one`: finished
+    folders skipped, broken ones continued) on the scheduler at ``scheduler`` or a LocalCluster of
+    ``workers`` processes; returns ``{index: result}``, a lost worker's task recorded as failed."""
     from dask.distributed import as_completed
 
-    spec, folder = load_sweep(path)
-    if workers < 1:
-        raise CaseError(f"--workers: must be >= 1, got {workers}")
-    runs = resolve_cases(spec, folder)
-    out = sweep_folder(path, out)
-    (out / "runs").mkdir(parents=True, exist_ok=True)
-    (out / "sweep.toml").write_text(Path(path).read_text())
     results: dict[int, dict] = {}
     client, cluster = _cluster(scheduler, workers)
     try:
-        futures = {client.submit(run_one, case_data(case), str((out / "runs" / f"{i:03d}").resolve()), pure=False,
-                                 key=f"dropsph-run-{i:03d}-{os.getpid()}"): i for i, (_, case) in enumerate(runs)}
+        futures = {client.submit(run_one, case_data(case), str(Path(folder).resolve()), pure=False,
+                                 key=f"dropsph-{label}-{i:03d}-{os.getpid()}"): i for i, (case, folder) in enumerate(cases)}
         for fut in as_completed(futures):
             i = futures[fut]
             try:
@@ -182,11 +175,26 @@ def run_sweep(path: str | Path, out: str | Path | None = None, scheduler: str | 
                 results[i] = {"status": "failed", "summary": {}, "error": f"{type(err).__name__}: {err}", "skipped": False}
             r = results[i]
             note = "skipped (finished)" if r.get("skipped") else r["status"]
-            log(f"run {i:03d} {note}{': ' + r['error'] if r['error'] else ''}")
+            log(f"{label} {i:03d} {note}{': ' + r['error'] if r['error'] else ''}")
     finally:
         client.close()
         if cluster is not None:
             cluster.close()
+    return results
+
+
+def run_sweep(path: str | Path, out: str | Path | None = None, scheduler: str | None = None, workers: int = 2,
+              log=print) -> list[dict]:
+    """Run the sweep file ``path`` into ``out`` (default ``sweeps/<file stem>``); returns the rows of
+    ``sweep.csv``.  See the module docstring."""
+    spec, folder = load_sweep(path)
+    if workers < 1:
+        raise CaseError(f"--workers: must be >= 1, got {workers}")
+    runs = resolve_cases(spec, folder)
+    out = sweep_folder(path, out)
+    (out / "runs").mkdir(parents=True, exist_ok=True)
+    (out / "sweep.toml").write_text(Path(path).read_text())
+    results = run_cases([(case, out / "runs" / f"{i:03d}") for i, (_, case) in enumerate(runs)], scheduler, workers, log)
     rows = _table(runs, results)
     write_table(out / "sweep.csv", rows)
     _figure(spec, runs, rows, out / "sweep.png")

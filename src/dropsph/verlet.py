@@ -12,7 +12,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from .neighbours import Boundaries, PairList, _cell_grid, _cell_keys, _closer, _pair_list, make_ghosts, neighbour_lists
+from .neighbours import (Boundaries, PairList, _cell_grid, _cell_keys, _closer, _pair_list, make_ghosts, neighbour_lists,
+                         padded3)
 
 _IMAGE_BITS = 10  # a ghost's image code has one bit per mirror plane and two per periodic axis (at most 9)
 
@@ -40,13 +41,6 @@ def _verlet_rows(x3, cand_ptr, cand, r2max, keys, present, fill, indptr, out_j):
                 cnt += 1
         if not fill:
             indptr[i + 1] = cnt
-
-
-def _padded(x: np.ndarray) -> np.ndarray:
-    """``x`` (M, dim) as (M, 3) with zeros in the missing axes (the cell search's layout)."""
-    x3 = np.zeros((x.shape[0], 3))
-    x3[:, :x.shape[1]] = x
-    return x3
 
 
 @njit(cache=True)
@@ -92,8 +86,8 @@ class VerletList:
         # candidates in the order of a 2h cell search at these positions, so that the lists of
         # the next calls, which must be in that order, come nearly sorted
         near = make_ghosts(x, self.boundaries, 2.0 * self.h)
-        lo, size, nc = _cell_grid(_padded(near.x), 2.0 * self.h, near.x.shape[0])
-        _sort_rows(indptr, jext, _cell_keys(_padded(g.x), lo, size, nc))
+        lo, size, nc = _cell_grid(padded3(near.x), 2.0 * self.h, near.x.shape[0])
+        _sort_rows(indptr, jext, _cell_keys(padded3(g.x), lo, size, nc))
         key = (g.source << _IMAGE_BITS) | g.image
         self._ref = (x.copy(), indptr, key[jext], jext < x.shape[0])
         self.rebuilds += 1
@@ -119,7 +113,7 @@ class VerletList:
             found = np.zeros(wanted.size, bool) if known.size == 0 else known[at] == wanted
             cand[~real] = np.where(found, n + order[at] if known.size else -1, -1)
         m = g.x.shape[0]
-        x3 = _padded(g.x)
+        x3 = padded3(g.x)
         r_cut = 2.0 * self.h
         if m:
             lo, size, nc = _cell_grid(x3, r_cut, m)

@@ -157,6 +157,13 @@ class PressureSolver:
     def solve(self, A: sp.csr_matrix, b: np.ndarray, x0: np.ndarray | None = None, symmetric: bool = True) -> np.ndarray:
         """``A x = b``; ``symmetric``: whether ``A`` is (the exact PPE with renormalised
         free-surface rows is not: GMRES instead of CG on the iterative path)."""
+        nb = np.linalg.norm(b)
+
+        def relative_residual(x) -> float:
+            if not np.all(np.isfinite(x)):
+                return float("inf")
+            return float(np.linalg.norm(b - A @ x) / nb) if nb > 0 else 0.0
+
         if self.uses_direct(A, symmetric):
             # the PPE matrices are structurally symmetric with a dominant diagonal: symmetric
             # mode (diagonal pivots) with minimum degree on A + A^T is about 3x faster than
@@ -165,23 +172,20 @@ class PressureSolver:
                            options={"SymmetricMode": True})
             x = lu.solve(b)
             self.iterations, self.used = 0, "direct"
-            limit = 1e-6
+            residual, limit = relative_residual(x), 1e-6
         else:
             x = self._iterate(A, b, x0, symmetric, drop_weak_entries(A, self.drop) if self.drop > 0 else A)
             self.used = "amg"
-            if not self._converged(A, b, x) and self.drop > 0:
+            residual = relative_residual(x)
+            if residual > 1.01 * self.tol and self.drop > 0:
                 x = self._iterate(A, b, x0, symmetric, A)
                 self.used = "amg (whole matrix)"
+                residual = relative_residual(x)
             limit = 10.0 * self.tol
-        nb = np.linalg.norm(b)
-        self.residual = float(np.linalg.norm(b - A @ x) / nb) if nb > 0 else 0.0
-        if not np.all(np.isfinite(x)) or self.residual > limit:
-            raise RuntimeError(f"pressure Poisson solve did not converge (relative residual {self.residual:.3g})")
+        self.residual = residual
+        if residual > limit:
+            raise RuntimeError(f"pressure Poisson solve did not converge (relative residual {residual:.3g})")
         return x
-
-    def _converged(self, A, b, x) -> bool:
-        nb = np.linalg.norm(b)
-        return bool(np.all(np.isfinite(x))) and (nb == 0 or np.linalg.norm(b - A @ x) <= 1.01 * self.tol * nb)
 
     def _iterate(self, A, b, x0, symmetric: bool, M: sp.csr_matrix) -> np.ndarray:
         smoother = ("gauss_seidel", {"sweep": "symmetric", "iterations": 2})

@@ -104,6 +104,11 @@ class Scenario:
         """Every section this kind reads, with its keys (``ALL``: all)."""
         return {**COMMON, **self.reads}
 
+    def random_inputs(self, case: Case) -> list[str]:
+        """The keys whose seeded randomness makes the members of an ensemble differ (none: every
+        member would be the same run)."""
+        return []
+
     def check(self, case: Case) -> None:
         """Checks across sections: liquid water at the start, and for the sections read, the
         liquid's reference temperature, the air tables of the correlations, given coefficients,

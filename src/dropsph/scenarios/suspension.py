@@ -5,6 +5,10 @@ diameter placed on a coarser square lattice (pitch) inside it; each solid disc i
 of the same density as the liquid.  Cohesion and wetting by the pair force of eq 22 with strength
 ``s`` [m s^-2] and the phase-pair factors; drying with the paper's scaling (``layers`` particle
 layers per second from a flat surface); moving particles by :class:`~dropsph.isph.FlowSolver`.
+``geometry.solids = false`` leaves the solids out (the liquid disc: the drying-rate control).
+Seeded random initial states (``[random]``, what the members of an ensemble vary): the solid
+discs at random lattice nodes instead of the square lattice (:func:`solid_centres`) and a
+jitter of every liquid particle and every disc (:func:`suspension_particles`).
 
 History rows (``history.csv``) of a suspension run, one per output time:
 
@@ -53,25 +57,77 @@ MORPHOLOGY_KEYS = ("liquid_mass_fraction", "porosity", "mean_pore_size_m", "soli
                    "shell_thickness_m", "hollowness", "core_void_fraction", "coordination_number", "shrinkage")
 
 
+def solid_centres(radius_spacings: float, solid_diameter_spacings: float, solid_pitch_spacings: float,
+                  placement: str = "lattice", rng: np.random.Generator | None = None) -> np.ndarray:
+    """Centres of the solid discs [spacings], every disc at least two spacings inside the surface.
+
+    ``"lattice"``: the nodes of a square lattice of ``solid_pitch_spacings`` through the centre.
+    ``"random"``: as many centres, drawn by random sequential addition (a random order of the
+    candidate nodes, each kept if it is at least one diameter plus one spacing from every kept
+    one) among the particle-lattice nodes (or cell centres, for an even diameter) that the
+    lattice rule allows; every disc then has the same particles as on the lattice, so the solid
+    fraction and the disc size are those of the lattice exactly.  ``ValueError`` when the
+    packing cannot hold them (solid fraction too high for a random packing)."""
+    r_solid = 0.5 * solid_diameter_spacings
+    limit = radius_spacings - 2.0 - r_solid
+    n = int(radius_spacings // solid_pitch_spacings) + 1
+    grid = np.arange(-n, n + 1) * solid_pitch_spacings
+    lattice = np.array([(a, b) for a in grid for b in grid if np.hypot(a, b) < limit]).reshape(-1, 2)
+    if placement == "lattice":
+        return lattice
+    if rng is None:
+        raise ValueError("random.solid_placement: a random placement needs a seeded generator")
+    m = int(np.ceil(radius_spacings)) + 1
+    nodes = np.arange(-m, m + 1, dtype=float)
+    cand = np.stack(np.meshgrid(nodes, nodes, indexing="ij"), axis=-1).reshape(-1, 2)
+    cand = cand[np.hypot(cand[:, 0], cand[:, 1]) < limit]
+    gap2 = (solid_diameter_spacings + 1.0) ** 2
+    for _ in range(20):  # a few fresh orders before giving up
+        kept = np.empty((len(lattice), 2))
+        k = 0
+        for c in cand[rng.permutation(len(cand))]:
+            if k == len(lattice):
+                break
+            if k == 0 or np.min(np.sum((kept[:k] - c) ** 2, axis=1)) >= gap2:
+                kept[k] = c
+                k += 1
+        if k == len(lattice):
+            return kept
+    raise ValueError(f"random.solid_placement: {len(lattice)} solid discs of {solid_diameter_spacings:g} spacings do not "
+                     f"fit a random packing in a droplet of {radius_spacings:g} spacings; use a larger "
+                     f"geometry.solid_pitch_spacings or the lattice")
+
+
 def suspension_particles(radius_spacings: float = 20.0, spacing: float = 0.25e-3, solid_diameter_spacings: float = 4.0,
-                         solid_pitch_spacings: float = 7.0, density: float = 998.0) -> Particles:
-    """Liquid disc of ``radius_spacings`` with solid discs (rigid bodies, ``body`` index) on a
-    square lattice of ``solid_pitch_spacings``, all at least two spacings inside the surface."""
+                         solid_pitch_spacings: float = 7.0, density: float = 998.0, solids: bool = True,
+                         placement: str = "lattice", jitter_spacings: float = 0.0, seed: int | None = None) -> Particles:
+    """Liquid disc of ``radius_spacings`` with solid discs (rigid bodies, ``body`` index) at the
+    centres of :func:`solid_centres` (``placement``); ``solids=False``: the liquid disc alone.
+    ``jitter_spacings`` > 0 moves each liquid particle, and each solid disc as a whole, by a
+    uniform random displacement within +-that in each axis.  ``seed`` seeds numpy's PCG64 for
+    the random placement and the jitter (the placement draws first)."""
     x = ball(radius_spacings * spacing, spacing, 2)
     body = np.full(len(x), -1, dtype=np.int64)
-    pitch = solid_pitch_spacings * spacing
+    rng = np.random.default_rng(seed) if seed is not None else None
     r_solid = 0.5 * solid_diameter_spacings * spacing
-    n = int(radius_spacings // solid_pitch_spacings) + 1
-    centres = [(i * pitch, j * pitch) for i in range(-n, n + 1) for j in range(-n, n + 1)]
-    centres = [c for c in centres if np.hypot(*c) + r_solid < (radius_spacings - 2.0) * spacing]
+    centres = (solid_centres(radius_spacings, solid_diameter_spacings, solid_pitch_spacings, placement, rng) * spacing
+               if solids else np.zeros((0, 2)))
     # odd diameters centre the disc on a particle, even ones between four particles
     shift = 0.0 if int(round(solid_diameter_spacings)) % 2 else 0.5 * spacing
     b = 0
     for c in centres:
-        inside = (np.linalg.norm(x - np.asarray(c) - shift, axis=1) < r_solid + 1e-9 * spacing) & (body < 0)
+        inside = (np.linalg.norm(x - c - shift, axis=1) < r_solid + 1e-9 * spacing) & (body < 0)
         if np.any(inside):
             body[inside] = b
             b += 1
+    if jitter_spacings > 0:
+        if rng is None:
+            raise ValueError("random.jitter_spacings: a jitter needs a seeded generator")
+        step = jitter_spacings * spacing
+        liquid = body < 0
+        x[liquid] += rng.uniform(-step, step, (int(liquid.sum()), 2))
+        shifts = rng.uniform(-step, step, (b, 2))
+        x[~liquid] += shifts[body[~liquid]]
     phase = np.where(body >= 0, Phase.SOLID, Phase.LIQUID).astype(np.int8)
     return Particles.from_arrays(x, phase, spacing, 300.0, density, body=body)
 
@@ -80,13 +136,16 @@ def suspension_droplet(radius_spacings: float = 20.0, spacing: float = 0.25e-3, 
                        solid_pitch_spacings: float = 7.0, cohesion: float = 1.0, liquid_solid: float = 1.2,
                        solid_solid: float = 1.0, liquid_liquid: float = 1.0, density: float = 998.0,
                        viscosity: float = 1e-3, layers_per_s: float = 5.0, shifting: float = 0.0,
-                       relax: float = 0.0, cutoff_spacings: float = 3.1) -> FlowSolver:
+                       relax: float = 0.0, cutoff_spacings: float = 3.1, solids: bool = True, placement: str = "lattice",
+                       jitter_spacings: float = 0.0, seed: int | None = None) -> FlowSolver:
     """A ready-to-run :class:`~dropsph.isph.FlowSolver` of a 2-D suspension droplet.
 
     Lengths in spacings except ``spacing`` [m]; ``cohesion`` is ``s`` [m s^-2]; ``liquid_solid``,
     ``solid_solid``, ``liquid_liquid`` its phase-pair factors; ``density`` kg m^-3, ``viscosity``
-    Pa s; ``layers_per_s`` the drying-rate scaling (0: no drying)."""
-    p = suspension_particles(radius_spacings, spacing, solid_diameter_spacings, solid_pitch_spacings, density)
+    Pa s; ``layers_per_s`` the drying-rate scaling (0: no drying); ``solids``, ``placement``,
+    ``jitter_spacings`` and ``seed`` as in :func:`suspension_particles`."""
+    p = suspension_particles(radius_spacings, spacing, solid_diameter_spacings, solid_pitch_spacings, density, solids=solids,
+                             placement=placement, jitter_spacings=jitter_spacings, seed=seed)
     evaporation = (ScaledEvaporation(flux=scaled_flux(spacing, density, layers=layers_per_s), cutoff_spacings=cutoff_spacings)
                    if layers_per_s > 0 else None)
     models = FlowModels(density=density, viscosity=viscosity, shifting=shifting, relax=relax,
@@ -98,13 +157,14 @@ def suspension_droplet(radius_spacings: float = 20.0, spacing: float = 0.25e-3, 
 
 def build_suspension(case: Case) -> FlowSolver:
     """The :class:`~dropsph.isph.FlowSolver` of a suspension case."""
-    g, f = case.geometry, case.flow
+    g, f, r = case.geometry, case.flow, case.random
     return suspension_droplet(
         radius_spacings=g.radius_m / g.spacing_m, spacing=g.spacing_m, solid_diameter_spacings=g.solid_diameter_spacings,
         solid_pitch_spacings=g.solid_pitch_spacings, cohesion=f.cohesion_m_s2, liquid_solid=f.liquid_solid,
         solid_solid=f.solid_solid, liquid_liquid=f.liquid_liquid, density=f.density_kg_m3, viscosity=f.viscosity_Pa_s,
         layers_per_s=case.drying.layers_per_s, shifting=f.shifting, relax=f.relax,
-        cutoff_spacings=case.numerics.cutoff_spacings)
+        cutoff_spacings=case.numerics.cutoff_spacings, solids=g.solids, placement=r.solid_placement,
+        jitter_spacings=r.jitter_spacings, seed=r.seed)
 
 
 def outline_areas(solver: FlowSolver) -> np.ndarray:
@@ -255,8 +315,8 @@ class SuspensionJob(CaseJob):
 class Suspension(Scenario):
     kind = "suspension"
     description = "2-D droplet of liquid and rigid solids with moving particles (paper Figures 2-3)"
-    reads = {"geometry": {"kind", "radius_m", "spacing_m", "solid_diameter_spacings", "solid_pitch_spacings"},
-             "flow": ALL, "drying": ALL, "morphology": ALL, "numerics": ALL}
+    reads = {"geometry": {"kind", "radius_m", "spacing_m", "solid_diameter_spacings", "solid_pitch_spacings", "solids"},
+             "flow": ALL, "drying": ALL, "morphology": ALL, "random": ALL, "numerics": ALL}
     summary_keys = MORPHOLOGY_KEYS + ("wall_s",)
     products = ("snapshots.png",)
     resolution_key = "geometry.spacing_m"
@@ -270,6 +330,14 @@ class Suspension(Scenario):
         g = case.geometry
         if g.solid_pitch_spacings < g.solid_diameter_spacings:
             raise ValueError("geometry.solid_pitch_spacings: must be at least geometry.solid_diameter_spacings")
+        if g.solids and case.random.solid_placement == "random":  # the packing fits (a few ms)
+            solid_centres(g.radius_m / g.spacing_m, g.solid_diameter_spacings, g.solid_pitch_spacings, "random",
+                          np.random.default_rng(case.random.seed))
+
+    def random_inputs(self, case):
+        r = case.random
+        keys = ["random.solid_placement"] if case.geometry.solids and r.solid_placement == "random" else []
+        return keys + (["random.jitter_spacings"] if r.jitter_spacings > 0 else [])
 
     def job(self, case):
         return SuspensionJob(case)
