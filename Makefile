@@ -24,9 +24,11 @@ validate: $(STAMP)
 	@status=0; \
 	$(VENV)/bin/dropsph validate fig1 --out results/validate-fig1 --resolutions 7,10,14 || status=1; \
 	$(VENV)/bin/dropsph validate suspension --members 8 --out results/validate-suspension || status=1; \
+	$(VENV)/bin/dropsph validate regime --members 8 --reuse results/validate-suspension --out results/validate-regime || status=1; \
 	$(VENV)/bin/dropsph validate capillarity --out results/validate-capillarity || status=1; \
 	DROPSPH_VALIDATION_RECORD=results/validate-fig1/validation.json \
 	DROPSPH_SUSPENSION_RECORD=results/validate-suspension/validation.json \
+	DROPSPH_REGIME_RECORD=results/validate-regime/validation.json \
 	DROPSPH_CAPILLARITY_RECORD=results/validate-capillarity/validation.json $(PY) -m pytest -q -m validation || status=1; \
 	exit $$status
 

@@ -123,6 +123,17 @@ def _setup(kind: str, place: Path, finished: Path):
         "validate resolutions nan": (("validate", "fig1", "--resolutions", "nan", "--out", "v"), "--resolutions"),
         "validate capillarity set": (("validate", "capillarity", "--set", "flow.relax=0", "--out", "v"), "--set"),
         "validate unknown": (("validate", "capilarity", "--out", "v"), "capillarity"),
+        "validate members 0": (("validate", "suspension", "--members", "0", "--out", "v"), "--members"),
+        "validate members x": (("validate", "suspension", "--members", "x", "--out", "v"), "--members"),
+        "validate regime members 1": (("validate", "regime", "--members", "1", "--out", "v"), "--members"),
+        "validate fig1 members": (("validate", "fig1", "--members", "8", "--out", "v"), "--members"),
+        "validate suspension bad key": (("validate", "suspension", "--set", "flow.bogus=1", "--out", "v"), "flow.bogus"),
+        "validate regime bad value": (("validate", "regime", "--set", "random.jitter_spacings=2", "--out", "v"),
+                                      "random.jitter_spacings"),
+        "ensemble members 0": (("ensemble", "suspension-small-weak", "--members", "0", "--out", "e"), "--members"),
+        "ensemble seed not whole": (("ensemble", "suspension-small-weak", "--members", "3", "--set", "random.seed=2.5",
+                                     "--set", "random.jitter_spacings=0.05", "--out", "e"), "random.seed"),
+        "ensemble no randomness": (("ensemble", "suspension-small-weak", "--members", "3", "--out", "e"), "no random inputs"),
     }
     return cli[kind]
 
@@ -135,6 +146,9 @@ KINDS = ["t_end inf", "t_end huge", "interval 1e-12", "interval 1e-9", "interval
          "figure out is a folder", "figure renamed fields", "figure other version", "rve radius 0", "rve cell 10 m",
          "rve huge box", "calibrate spacing 0", "calibrate slab nan", "calibrate slab huge", "calibrate s nan",
          "validate resolutions abc", "validate resolutions nan", "validate capillarity set", "validate unknown",
+         "validate members 0", "validate members x", "validate regime members 1", "validate fig1 members",
+         "validate suspension bad key", "validate regime bad value", "ensemble members 0", "ensemble seed not whole",
+         "ensemble no randomness",
          "surface tension negative", "surface tension nan", "surface tension on a droplet"]
 
 

@@ -35,3 +35,21 @@ def test_suspension_claims_of_the_paper(tmp_path):
     failed = [c for c in record["checks"] if not c["passed"]]
     assert not failed, failed
     assert Path(record["figure"]).stat().st_size > 10_000 and Path(record["drying_figure"]).stat().st_size > 10_000
+
+
+def test_the_claims_as_the_capillarity_becomes_quasi_static(tmp_path):
+    """``dropsph validate regime --members 8``: the large-solid claims at three capillary-to-drying
+    time ratios, each with its intervals; every member finishes (the claims are reported, held or not)."""
+    from dropsph.suspension_validation import REGIME_COHESIONS, validate_regime
+
+    path = os.environ.get("DROPSPH_REGIME_RECORD")
+    record = json.loads(Path(path).read_text()) if path else validate_regime(tmp_path, members=8)
+    assert record["members"] >= 8 and [g["cohesion_m_s2"] for g in record["regimes"]] == list(REGIME_COHESIONS)
+    ratios = [g["capillary_over_drying_time"] for g in record["regimes"]]
+    assert ratios[0] > ratios[1] > ratios[2]
+    for g in record["regimes"]:
+        assert len(g["claims"]) == 3
+        for c in g["claims"]:
+            assert c["n_a"] >= 8 and c["n_b"] >= 8 and all(math.isfinite(v) for v in c["difference_ci95"]), c
+    failed = [c for c in record["checks"] if not c["passed"]]
+    assert not failed, failed

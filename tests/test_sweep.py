@@ -171,3 +171,29 @@ def test_sweep_finishes_when_a_worker_dies(tmp_path):
     assert busy and all((out / "runs" / name / "summary.json").exists() for name in busy)
     again = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
     assert again.returncode == 0 and again.stdout.count("skipped (finished)") == 6
+
+
+WORKER_THREADS = """
+import json, sys
+import dropsph.cli  # like the console script: numba is imported before the cluster's workers start
+from dropsph.scenarios import load_case
+from dropsph.sweep import _threads, run_cases
+
+if __name__ == "__main__":
+    case = load_case("suspension-small-weak", {"geometry.radius_m": 2.5e-3, "run.t_end_s": 0.01,
+                                               "run.output_interval_s": 0.01})
+    res = run_cases([(case, sys.argv[1] + "/a"), (case, sys.argv[1] + "/b")], workers=2, log=lambda line: None)
+    print(json.dumps({"threads": [r["threads"] for r in res.values()], "share": _threads(2)}))
+"""
+
+
+def test_each_worker_runs_with_its_share_of_the_cores(tmp_path):
+    """A worker process started by multiprocessing imports the parent's main module, and with it
+    numba, before the cluster's NUMBA_NUM_THREADS reaches it; each run sets its share itself
+    (otherwise every worker used all the cores: 4 busy threads on 2 cores, runs 3-4x slower)."""
+    script = tmp_path / "threads.py"
+    script.write_text(WORKER_THREADS)
+    r = subprocess.run([sys.executable, str(script), str(tmp_path)], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr[-2000:]
+    out = __import__("json").loads(r.stdout.strip().splitlines()[-1])
+    assert out["threads"] == [out["share"], out["share"]]

@@ -1,6 +1,9 @@
 """What the validations record: the robustness checks of ``dropsph validate suspension`` (a run
 passes only when it reached its end time with no condensed particle ever outside the droplet; a
-run that stopped fails with its reason), and no stale record after a validation that stopped."""
+run that stopped fails with its reason), the claims as Welch intervals between ensembles, and no
+stale record after a validation that stopped."""
+
+import json
 
 import pytest
 
@@ -150,3 +153,42 @@ def test_an_ensemble_with_a_failed_member_fails_its_robustness_check():
     e["summaries"][1]["detached_particles_max"] = 2
     check = ensemble_robustness("c", e, 2.0)
     assert not check["passed"] and check["measured"] == 2
+
+
+TINY = ["geometry.radius_m=2.5e-3", "run.t_end_s=0.03", "run.output_interval_s=0.01"]
+
+
+def test_validate_suspension_records_every_claim_with_its_intervals(tmp_path, run_cli):
+    """The whole validation on tiny droplets (10 spacings, 0.03 s, two members per ensemble): the
+    claims are not expected to hold here; the record is."""
+    sets = [a for s in TINY for a in ("--set", s)]
+    r = run_cli("validate", "suspension", "--members", "2", "--out", str(tmp_path / "v"), *sets)
+    assert r.returncode in (0, 1), r.stderr
+    rec = json.loads((tmp_path / "v" / "validation.json").read_text())
+    assert rec["members"] == 2 and rec["jitter_spacings"] == 0.05 and len(rec["checks"]) == 15
+    claims = [c for c in rec["checks"] if "difference_ci95" in c]
+    assert len(claims) == 9 and all(c["n_a"] == c["n_b"] == 2 or "reason" in c for c in claims)
+    assert r.returncode == (0 if rec["passed"] else 1)
+    falling = [c for c in claims if "solids-free" in c["name"]]
+    assert len(falling) == 4 and all("never reached liquid fraction 0.4" in c["reason"] for c in falling)
+    assert rec["cases"]["suspension-control"]["geometry"]["solids"] is False
+    for label in ("suspension-large-strong", "suspension-control"):
+        e = json.loads((tmp_path / "v" / label / "ensemble.json").read_text())
+        assert e["finished"] == 2 and e["seeds"] == [0, 1]
+    assert (tmp_path / "v" / "suspension-drying.png").stat().st_size > 10_000
+    assert all(line.startswith(("PASS", "FAIL", "figure:", "drying:", "record:")) for line in r.stdout.splitlines()
+               if not line.startswith("run "))
+
+
+def test_validate_regime_reports_the_claims_per_capillary_to_drying_ratio(tmp_path):
+    from dropsph.suspension_validation import validate_regime
+
+    lines = []
+    rec = validate_regime(tmp_path / "r", members=2, overrides=TINY, cohesions=(1.0, 4.0), log=lines.append)
+    assert [g["cohesion_m_s2"] for g in rec["regimes"]] == [1.0, 4.0]
+    first, second = (g["capillary_over_drying_time"] for g in rec["regimes"])
+    assert abs(second / first - 0.5) < 1e-9  # the capillary time falls as s^-1/2, the drying time stays
+    assert all(len(g["claims"]) == 3 for g in rec["regimes"]) and rec["passed"] and len(rec["checks"]) == 4
+    assert "s = 4 m/s^2" in rec["regimes"][1]["claims"][0]["name"]
+    assert json.loads((tmp_path / "r" / "validation.json").read_text())["members"] == 2
+    assert sum(line.startswith("run ") for line in lines) == 8

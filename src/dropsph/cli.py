@@ -98,22 +98,31 @@ def _cmd_ensemble(args) -> int:
     return 1 if record["failed"] else 0
 
 
+def _ensemble_options(args) -> tuple[int, int]:
+    """``--members`` (default 8) and ``--workers`` (default 2) of the ensemble validations, checked
+    with their ``--set`` options before anything runs."""
+    if args.resolutions:
+        raise CaseError(f"validate {args.which}: --resolutions does not apply (use --set geometry.spacing_m=...)")
+    members = _count("--members", args.members or "8")
+    workers = _count("--workers", args.workers or "2")
+    if not 2 <= members <= 1000:
+        raise CaseError(f"--members: the claims' intervals need 2 to 1000 members per case, got {members}")
+    if workers < 1:
+        raise CaseError(f"--workers: must be >= 1, got {workers}")
+    for s in args.set or []:
+        apply_override({}, s)  # a malformed --set is refused before anything runs
+    return members, workers
+
+
 def _cmd_validate(args) -> int:
     from .validation import validate_fig1
 
+    if args.reuse and args.which != "regime":
+        raise CaseError(f"validate {args.which}: --reuse applies to the regime validation only")
     if args.which == "suspension":
         from .suspension_validation import check_line, validate_suspension
 
-        if args.resolutions:
-            raise CaseError("validate suspension: --resolutions does not apply (use --set geometry.spacing_m=...)")
-        members = _count("--members", args.members or "8")
-        workers = _count("--workers", args.workers or "2")
-        if not 2 <= members <= 1000:
-            raise CaseError(f"--members: the claims' intervals need 2 to 1000 members per case, got {members}")
-        if workers < 1:
-            raise CaseError(f"--workers: must be >= 1, got {workers}")
-        for s in args.set or []:
-            apply_override({}, s)  # a malformed --set is refused before anything runs
+        members, workers = _ensemble_options(args)
         args.out = args.out or "results/validate-suspension"
         record = validate_suspension(args.out, members=members, workers=workers, scheduler=args.scheduler,
                                      overrides=args.set or [])
@@ -123,8 +132,22 @@ def _cmd_validate(args) -> int:
         print(f"drying: {record['drying_figure']}")
         print(f"record: {Path(args.out) / 'validation.json'}")
         return 0 if record["passed"] else 1
+    if args.which == "regime":
+        from .suspension_validation import check_line, validate_regime
+
+        members, workers = _ensemble_options(args)
+        args.out = args.out or "results/validate-regime"
+        record = validate_regime(args.out, members=members, workers=workers, scheduler=args.scheduler,
+                                 overrides=args.set or [], reuse=args.reuse)
+        for regime in record["regimes"]:
+            for c in regime["claims"]:
+                print(check_line(c).replace("PASS  ", "HOLDS ", 1).replace("FAIL  ", "NOT   ", 1))
+        for c in record["checks"]:
+            print(check_line(c))
+        print(f"record: {Path(args.out) / 'validation.json'}")
+        return 0 if record["passed"] else 1
     if args.members or args.workers or args.scheduler:
-        raise CaseError(f"validate {args.which}: --members, --workers and --scheduler apply to the suspension validation only")
+        raise CaseError(f"validate {args.which}: --members, --workers and --scheduler apply to the suspension and regime validations only")
     if args.which == "capillarity":
         if args.set or args.resolutions:
             raise CaseError("validate capillarity: --set and --resolutions do not apply (its drops are fixed)")
@@ -137,7 +160,7 @@ def _cmd_validate(args) -> int:
         print(f"record: {Path(args.out) / 'validation.json'}")
         return 0 if record["passed"] else 1
     if args.which != "fig1":
-        raise CaseError(f"unknown validation '{args.which}' (available: fig1, suspension, capillarity)")
+        raise CaseError(f"unknown validation '{args.which}' (available: fig1, suspension, capillarity, regime)")
     res = [within("--resolutions", r, 3.0 - 1e-12, 80.0, "particles per radius")
            for r in floats(args.resolutions, "--resolutions")] or None
     args.out = args.out or "results/validate-fig1"
@@ -187,13 +210,15 @@ def main(argv=None) -> int:
     p.set_defaults(func=_cmd_ensemble)
     p = sub.add_parser("validate", help="validate SPH against the 1-D model (fig1), the paper's suspension claims (suspension) "
                                         "or capillary theory (capillarity)")
-    p.add_argument("which", help="fig1, suspension or capillarity")
+    p.add_argument("which", help="fig1, suspension, capillarity or regime (the suspension claims at three capillary-to-drying time ratios)")
     p.add_argument("--out", help="output folder (default results/validate-<which>)")
     p.add_argument("--resolutions", help="comma-separated extra SPH resolutions in particles per radius, e.g. 8,10,14")
     p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a key in every case of the validation")
-    p.add_argument("--members", help="suspension: ensemble members per case (default 8)")
-    p.add_argument("--workers", help="suspension: worker processes of the LocalCluster (default 2)")
-    p.add_argument("--scheduler", metavar="ADDRESS", help="suspension: Dask scheduler address (default: a LocalCluster here)")
+    p.add_argument("--members", help="suspension, regime: ensemble members per case (default 8)")
+    p.add_argument("--workers", help="suspension, regime: worker processes of the LocalCluster (default 2)")
+    p.add_argument("--scheduler", metavar="ADDRESS", help="suspension, regime: Dask scheduler address (default: a LocalCluster here)")
+    p.add_argument("--reuse", metavar="DIR", help="regime: take the ensembles of the same cases from this suspension "
+                                                  "validation folder (their finished members are not run again)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_validate)
     p = sub.add_parser("figure", help="a run's own figures again, or snapshot rows (0, 75, 500, 1000, 2000 ms) and "

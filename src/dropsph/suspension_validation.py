@@ -30,9 +30,9 @@ import math
 from pathlib import Path
 
 from .config import overrides_of
-from .ensemble import collect, prepare, stage_rows
+from .ensemble import collect, member_cases, prepare, stage_rows
 from .run_folder import write_json
-from .scenarios import builtin_case
+from .scenarios import builtin_case, case_toml
 from .statistics import describe, excludes_zero, welch
 
 SUSPENSION = ("suspension-large-strong", "suspension-large-weak", "suspension-small-strong", "suspension-small-weak")
@@ -152,15 +152,16 @@ def validate_suspension(out: str | Path, members: int = 8, workers: int = 2, sch
     from .scenarios import case_data
     from .sweep import run_cases
 
+    flat = overrides_of([f"random.jitter_spacings={JITTER_SPACINGS!r}", *overrides])
+    specs = {label: (base, {**flat, **overrides_of(extra)}) for label, base, extra in [(c, c, ()) for c in SUSPENSION] + [CONTROL]}
+    name, key, value = PERTURBED
+    perturbed = builtin_case(name, [*overrides, f"{key}={value!r}"])
+    for base, sets in specs.values():  # every case valid before anything is written
+        member_cases(base, members, sets)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "validation.json").unlink(missing_ok=True)
-    flat = overrides_of([f"random.jitter_spacings={JITTER_SPACINGS!r}", *overrides])
-    plans = {}
-    for label, base, extra in [(c, c, ()) for c in SUSPENSION] + [CONTROL]:
-        plans[label] = prepare(base, members, out / label, {**flat, **overrides_of(extra)})
-    name, key, value = PERTURBED
-    perturbed = builtin_case(name, [*overrides, f"{key}={value!r}"])
+    plans = {label: prepare(base, members, out / label, sets) for label, (base, sets) in specs.items()}
     tasks = [run for _, _, runs in plans.values() for run in runs] + [(perturbed, out / f"{name}-perturbed")]
     results = run_cases(tasks, scheduler, workers, log, label="run")
     ensembles, start = {}, 0
@@ -185,5 +186,70 @@ def validate_suspension(out: str | Path, members: int = 8, workers: int = 2, sch
                                                                                                        "ensemble.json")}
                             for label, e in ensembles.items()},
               "cases": {label: case_data(plans[label][0]) for label in plans}}
+    write_json(out / "validation.json", record)
+    return record
+
+
+REGIME_CASES = ("suspension-large-strong", "suspension-large-weak")
+REGIME_COHESIONS = (1.0, 4.0, 16.0)  # s [m s^-2]: the capillary time falls as s^-1/2, the drying stays
+
+
+def regime_claims(strong: dict, weak: dict, label: str) -> list[dict]:
+    """The large-solid claims (:func:`suspension_claims`) between the ensembles ``strong`` and
+    ``weak`` of one regime, named with ``label``."""
+    return [claim(f"{label}: strong attraction keeps more clusters (count, at the end)", strong, weak,
+                  "solid_cluster_count", ">"),
+            claim(f"{label}: strong attraction gives the denser product (final porosity)", strong, weak, "porosity", "<"),
+            claim(f"{label}: weak attraction gives the larger pores (final mean pore size)", weak, strong,
+                  "mean_pore_size_m", ">")]
+
+
+def validate_regime(out: str | Path, members: int = 8, workers: int = 2, scheduler: str | None = None, overrides=(),
+                    cohesions=REGIME_COHESIONS, reuse: str | Path | None = None, log=print) -> dict:
+    """The strong/weak comparison of the large solids at several ratios of the capillary time to
+    the drying time: the pair strength ``flow.cohesion_m_s2`` = each of ``cohesions`` (all the
+    phase factors scale with it, so the wetting stays and the surface tension, and the inverse
+    square of the capillary time, grow with it) at the paper's drying rate, each case an ensemble
+    as in :func:`validate_suspension`.  Writes ``validation.json`` into ``out``: per regime the
+    ratio (``capillary_over_drying_time`` and water's, from the runs' summaries) and the three
+    claims with their intervals; ``checks`` holds only the robustness of every member (the claims
+    are what the study reports, held or not), ``passed`` whether they all finished.  ``reuse``: a
+    :func:`validate_suspension` folder whose ensemble of a case is taken where its case (and so
+    every member) is the same, its finished members not run again."""
+    from .sweep import run_cases
+
+    flat = overrides_of([f"random.jitter_spacings={JITTER_SPACINGS!r}", *overrides])
+    specs = {(s, c): (c, {**flat, "flow.cohesion_m_s2": float(s)}) for s in cohesions for c in REGIME_CASES}
+    for base, sets in specs.values():  # every case valid before anything is written
+        member_cases(base, members, sets)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "validation.json").unlink(missing_ok=True)
+    plans = {}
+    for (s, c), (base, sets) in specs.items():
+        folder = out / f"cohesion-{s:g}" / c
+        if reuse is not None and (Path(reuse) / c / "case.toml").is_file():
+            if (Path(reuse) / c / "case.toml").read_text() == case_toml(member_cases(base, members, sets)[0]):
+                folder = Path(reuse) / c
+        plans[(s, c)] = prepare(base, members, folder, sets)
+    tasks = [run for _, _, runs in plans.values() for run in runs]
+    results = run_cases(tasks, scheduler, workers, log, label="run")
+    ensembles, start = {}, 0
+    for key, (base, folder, runs) in plans.items():
+        ensembles[key] = collect(base, folder, runs, {k: results[start + k] for k in range(len(runs))})
+        start += len(runs)
+    regimes, robustness = [], []
+    for s in cohesions:
+        strong, weak = (ensembles[(s, c)] for c in REGIME_CASES)
+        ratio = describe([m["capillary_over_drying_time"] for e in (strong, weak) for m in e["summaries"]])["mean"]
+        water = describe([m["water_capillary_over_drying_time"] for e in (strong, weak) for m in e["summaries"]])["mean"]
+        label = f"capillary/drying time {ratio:.3g} (s = {s:g} m/s^2)"
+        regimes.append({"cohesion_m_s2": float(s), "capillary_over_drying_time": ratio,
+                        "water_capillary_over_drying_time": water, "claims": regime_claims(strong, weak, label)})
+        for c in REGIME_CASES:
+            robustness.append(ensemble_robustness(f"{c} at s = {s:g} m/s^2", ensembles[(s, c)],
+                                                  plans[(s, c)][0].run.t_end_s))
+    record = {"regimes": regimes, "checks": robustness, "passed": all(c["passed"] for c in robustness),
+              "members": members, "jitter_spacings": flat["random.jitter_spacings"]}
     write_json(out / "validation.json", record)
     return record

@@ -115,10 +115,21 @@ def resolve_cases(spec: SweepSpec, folder: Path) -> list[tuple[dict, Any]]:
     return out
 
 
-def run_one(data: dict, folder: str) -> dict:
+def run_one(data: dict, folder: str, threads: int | None = None) -> dict:
     """One sweep run in ``folder`` (a Dask task): skipped when finished with the same case,
-    continued from its checkpoint when broken, else run.  Returns ``status``, ``summary``,
-    ``error``; never raises for a failing run."""
+    continued from its checkpoint when broken, else run.  ``threads``: the numba threads of the
+    run (a worker process started by multiprocessing may have imported numba before the
+    cluster's environment reached it, and would then use every core in each worker).  Returns
+    ``status``, ``summary``, ``error``, ``threads`` (numba's threads during the run); never
+    raises for a failing run."""
+    import numba
+
+    if threads:
+        numba.set_num_threads(max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS)))
+    return {**_run_one(data, folder), "threads": numba.get_num_threads()}
+
+
+def _run_one(data: dict, folder: str) -> dict:
     case = validate(data)
     out = Path(folder)
     try:
@@ -144,12 +155,17 @@ def sweep_folder(path: str | Path, out: str | Path | None = None) -> Path:
     return Path(out) if out else Path("sweeps") / Path(path).stem
 
 
+def _threads(workers: int) -> int:
+    """Threads of each of ``workers`` worker processes on this machine: an equal share of the cores."""
+    return max(1, (os.cpu_count() or 1) // workers)
+
+
 def _cluster(scheduler: str | None, workers: int):
     from dask.distributed import Client, LocalCluster
 
     if scheduler:
         return Client(scheduler), None
-    threads = max(1, (os.cpu_count() or 1) // workers)
+    threads = _threads(workers)
     env = {"NUMBA_NUM_THREADS": str(threads), "OMP_NUM_THREADS": str(threads), "OPENBLAS_NUM_THREADS": str(threads)}
     cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
                            env=env, silence_logs=40)
@@ -164,8 +180,9 @@ def run_cases(cases: list, scheduler: str | None = None, workers: int = 2, log=p
 
     results: dict[int, dict] = {}
     client, cluster = _cluster(scheduler, workers)
+    threads = _threads(workers) if cluster is not None else None  # a given scheduler's workers keep theirs
     try:
-        futures = {client.submit(run_one, case_data(case), str(Path(folder).resolve()), pure=False,
+        futures = {client.submit(run_one, case_data(case), str(Path(folder).resolve()), threads, pure=False,
                                  key=f"dropsph-{label}-{i:03d}-{os.getpid()}"): i for i, (case, folder) in enumerate(cases)}
         for fut in as_completed(futures):
             i = futures[fut]
