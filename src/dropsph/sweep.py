@@ -168,7 +168,9 @@ def _cluster(scheduler: str | None, workers: int):
     threads = _threads(workers)
     env = {"NUMBA_NUM_THREADS": str(threads), "OMP_NUM_THREADS": str(threads), "OPENBLAS_NUM_THREADS": str(threads)}
     cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
-                           env=env, silence_logs=40)
+                           env=env, silence_logs=40,
+                           # the scheduler's HTTP routes on a free local port (not 8787, taken by a second cluster)
+                           scheduler_kwargs={"dashboard_address": "127.0.0.1:0"})
     return Client(cluster), cluster
 
 
