@@ -192,3 +192,12 @@ def test_validate_regime_reports_the_claims_per_capillary_to_drying_ratio(tmp_pa
     assert "s = 4 m/s^2" in rec["regimes"][1]["claims"][0]["name"]
     assert json.loads((tmp_path / "r" / "validation.json").read_text())["members"] == 2
     assert sum(line.startswith("run ") for line in lines) == 8
+    # another study reusing the first one's members of the same cases: none run again, none of its files rewritten
+    first = tmp_path / "r" / "cohesion-1"
+    stamps = {p: p.stat().st_mtime_ns for p in first.rglob("*") if p.is_file()}
+    again = []
+    rec2 = validate_regime(tmp_path / "r2", members=2, overrides=TINY, cohesions=(1.0,), reuse=first, log=again.append)
+    assert len(again) == 4 and all("skipped (finished)" in line for line in again)
+    assert {p: p.stat().st_mtime_ns for p in first.rglob("*") if p.is_file()} == stamps
+    assert rec2["regimes"][0]["claims"] == rec["regimes"][0]["claims"]
+    assert (tmp_path / "r2" / "cohesion-1" / "suspension-large-strong" / "ensemble.json").exists()

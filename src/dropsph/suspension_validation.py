@@ -214,8 +214,9 @@ def validate_regime(out: str | Path, members: int = 8, workers: int = 2, schedul
     ratio (``capillary_over_drying_time`` and water's, from the runs' summaries) and the three
     claims with their intervals; ``checks`` holds only the robustness of every member (the claims
     are what the study reports, held or not), ``passed`` whether they all finished.  ``reuse``: a
-    :func:`validate_suspension` folder whose ensemble of a case is taken where its case (and so
-    every member) is the same, its finished members not run again."""
+    :func:`validate_suspension` folder whose members of a case are taken where its case (and so
+    every member) is the same: its finished members are not run again and its files are left as
+    they are (this study's ensemble files are written in ``out``)."""
     from .sweep import run_cases
 
     flat = overrides_of([f"random.jitter_spacings={JITTER_SPACINGS!r}", *overrides])
@@ -227,11 +228,12 @@ def validate_regime(out: str | Path, members: int = 8, workers: int = 2, schedul
     (out / "validation.json").unlink(missing_ok=True)
     plans = {}
     for (s, c), (base, sets) in specs.items():
-        folder = out / f"cohesion-{s:g}" / c
-        if reuse is not None and (Path(reuse) / c / "case.toml").is_file():
-            if (Path(reuse) / c / "case.toml").read_text() == case_toml(member_cases(base, members, sets)[0]):
-                folder = Path(reuse) / c
-        plans[(s, c)] = prepare(base, members, folder, sets)
+        case, folder, runs = plans[(s, c)] = prepare(base, members, out / f"cohesion-{s:g}" / c, sets)
+        other = Path(reuse) / c if reuse is not None else None
+        if other is not None and (other / "case.toml").is_file() and (other / "case.toml").read_text() == case_toml(case):
+            # the same members: run (or skip) them in the suspension validation's folders; the
+            # ensemble's own files stay here
+            plans[(s, c)] = (case, folder, [(m, other / "members" / Path(f).name) for m, f in runs])
     tasks = [run for _, _, runs in plans.values() for run in runs]
     results = run_cases(tasks, scheduler, workers, log, label="run")
     ensembles, start = {}, 0
