@@ -191,7 +191,8 @@ def ensemble_figure(records: dict, path: Path) -> None:
             a.fill_between(t[first:], low[first:], high[first:], color=line.get_color(), alpha=0.25, lw=0)
     for a, k in zip(ax, keys):
         a.set(xlabel="t / s", ylabel=ENSEMBLE_LABELS[k])
-    ax[0].legend(fontsize=7)
+    if ax[0].get_legend_handles_labels()[0]:  # no curve where no member finished
+        ax[0].legend(fontsize=7)
     fig.suptitle("ensemble means with 95 % confidence bands", fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=110)

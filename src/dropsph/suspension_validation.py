@@ -33,6 +33,7 @@ from .config import overrides_of
 from .ensemble import collect, member_cases, prepare, stage_rows
 from .run_folder import write_json
 from .scenarios import builtin_case, case_toml
+from .scenarios.suspension import capillarity_summary
 from .statistics import describe, excludes_zero, welch
 
 SUSPENSION = ("suspension-large-strong", "suspension-large-weak", "suspension-small-strong", "suspension-small-weak")
@@ -211,7 +212,7 @@ def validate_regime(out: str | Path, members: int = 8, workers: int = 2, schedul
     phase factors scale with it, so the wetting stays and the surface tension, and the inverse
     square of the capillary time, grow with it) at the paper's drying rate, each case an ensemble
     as in :func:`validate_suspension`.  Writes ``validation.json`` into ``out``: per regime the
-    ratio (``capillary_over_drying_time`` and water's, from the runs' summaries) and the three
+    ratio (``capillary_over_drying_time`` and water's, of the case) and the three
     claims with their intervals; ``checks`` holds only the robustness of every member (the claims
     are what the study reports, held or not), ``passed`` whether they all finished.  ``reuse``: a
     :func:`validate_suspension` folder whose members of a case are taken where its case (and so
@@ -243,8 +244,8 @@ def validate_regime(out: str | Path, members: int = 8, workers: int = 2, schedul
     regimes, robustness = [], []
     for s in cohesions:
         strong, weak = (ensembles[(s, c)] for c in REGIME_CASES)
-        ratio = describe([m["capillary_over_drying_time"] for e in (strong, weak) for m in e["summaries"]])["mean"]
-        water = describe([m["water_capillary_over_drying_time"] for e in (strong, weak) for m in e["summaries"]])["mean"]
+        numbers = capillarity_summary(plans[(s, REGIME_CASES[0])][0])  # the case's, whether or not its members finish
+        ratio, water = numbers["capillary_over_drying_time"], numbers["water_capillary_over_drying_time"]
         label = f"capillary/drying time {ratio:.3g} (s = {s:g} m/s^2)"
         regimes.append({"cohesion_m_s2": float(s), "capillary_over_drying_time": ratio,
                         "water_capillary_over_drying_time": water, "claims": regime_claims(strong, weak, label)})
