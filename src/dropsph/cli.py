@@ -89,7 +89,7 @@ def _cmd_ensemble(args) -> int:
                           workers=workers)
     folder = Path(record["figure"]).parent
     print(f"{record['finished']} of {record['members']} members finished; table: {folder / 'ensemble.csv'}")
-    for key in scenario_of(validate(resolve(args.case))).summary_keys:
+    for key in scenario_of(validate(record["case_data"])).summary_keys:
         d = record["summary"].get(key)
         if d and d["n"] >= 2:
             print(f"{key:26s} {d['mean']:.5g}  95 % CI [{d['ci95'][0]:.5g}, {d['ci95'][1]:.5g}]  (n = {d['n']})")
@@ -103,10 +103,8 @@ def _ensemble_options(args) -> tuple[int, int]:
     with their ``--set`` options before anything runs."""
     if args.resolutions:
         raise CaseError(f"validate {args.which}: --resolutions does not apply (use --set geometry.spacing_m=...)")
-    members = _count("--members", args.members or "8")
+    members = _count("--members", args.members or "8")  # its range: dropsph.ensemble.member_cases, before any write
     workers = _count("--workers", args.workers or "2")
-    if not 2 <= members <= 1000:
-        raise CaseError(f"--members: the claims' intervals need 2 to 1000 members per case, got {members}")
     if workers < 1:
         raise CaseError(f"--workers: must be >= 1, got {workers}")
     for s in args.set or []:

@@ -110,14 +110,28 @@ def statistics(summaries: list[dict], histories: list[list[dict]], stages=STAGES
     return out
 
 
-def prepare(spec: str, members: int, out: str | Path | None = None, overrides: dict | None = None):
-    """The base case, the folder and the ``(case, member folder)`` of every member of an ensemble
-    (folders made, ``case.toml`` written); see :func:`member_cases` and :func:`ensemble_folder`."""
-    base, cases = member_cases(spec, members, overrides)
+def prepare(base, cases: list, out: str | Path | None = None):
+    """The folder and the ``(case, member folder)`` of every member of the ensemble of ``base``
+    and its member ``cases`` (:func:`member_cases`): folders made, ``case.toml`` written."""
     folder = ensemble_folder(base, out)
     (folder / "members").mkdir(parents=True, exist_ok=True)
     (folder / "case.toml").write_text(case_toml(base))
-    return base, folder, [(case, folder / "members" / f"{k:03d}") for k, case in enumerate(cases)]
+    return folder, [(case, folder / "members" / f"{k:03d}") for k, case in enumerate(cases)]
+
+
+def run_ensembles(plans: dict, extra: list, scheduler: str | None, workers: int, log=print) -> tuple[dict, list]:
+    """Every member of every ensemble of ``plans[key] = (base, folder, runs)`` and the ``extra``
+    ``(case, folder)`` runs on one Dask cluster; returns the :func:`collect` record of each
+    ensemble by key and the results of the extra runs."""
+    from .sweep import run_cases
+
+    tasks = [run for _, _, runs in plans.values() for run in runs] + list(extra)
+    results = run_cases(tasks, scheduler, workers, log, label="run")
+    ensembles, start = {}, 0
+    for key, (base, folder, runs) in plans.items():
+        ensembles[key] = collect(base, folder, runs, {k: results[start + k] for k in range(len(runs))})
+        start += len(runs)
+    return ensembles, [results[start + k] for k in range(len(extra))]
 
 
 def collect(base, folder: Path, runs: list, results: dict) -> dict:
@@ -155,5 +169,6 @@ def run_ensemble(spec: str, members: int, out: str | Path | None = None, overrid
 
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise CaseError(f"--workers: must be >= 1, got {workers}")
-    base, folder, runs = prepare(spec, members, out, overrides)
+    base, cases = member_cases(spec, members, overrides)
+    folder, runs = prepare(base, cases, out)
     return collect(base, folder, runs, run_cases(runs, scheduler, workers, log, label="member"))

@@ -30,7 +30,7 @@ import math
 from pathlib import Path
 
 from .config import overrides_of
-from .ensemble import collect, member_cases, prepare, stage_rows
+from .ensemble import member_cases, prepare, run_ensembles, stage_rows
 from .run_folder import write_json
 from .scenarios import builtin_case, case_toml
 from .scenarios.suspension import capillarity_summary
@@ -151,26 +151,17 @@ def validate_suspension(out: str | Path, members: int = 8, workers: int = 2, sch
     ``suspension-drying.png`` (the ensembles' mean curves with their bands) into ``out``."""
     from .plotting import ensemble_figure, suspension_snapshots_figure
     from .scenarios import case_data
-    from .sweep import run_cases
 
     flat = overrides_of([f"random.jitter_spacings={JITTER_SPACINGS!r}", *overrides])
     specs = {label: (base, {**flat, **overrides_of(extra)}) for label, base, extra in [(c, c, ()) for c in SUSPENSION] + [CONTROL]}
     name, key, value = PERTURBED
     perturbed = builtin_case(name, [*overrides, f"{key}={value!r}"])
-    for base, sets in specs.values():  # every case valid before anything is written
-        member_cases(base, members, sets)
+    built = {label: member_cases(base, members, sets) for label, (base, sets) in specs.items()}  # all valid first
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "validation.json").unlink(missing_ok=True)
-    plans = {label: prepare(base, members, out / label, sets) for label, (base, sets) in specs.items()}
-    tasks = [run for _, _, runs in plans.values() for run in runs] + [(perturbed, out / f"{name}-perturbed")]
-    results = run_cases(tasks, scheduler, workers, log, label="run")
-    ensembles, start = {}, 0
-    for label, (base, folder, runs) in plans.items():
-        part = {k: results[start + k] for k in range(len(runs))}
-        start += len(runs)
-        ensembles[label] = collect(base, folder, runs, part)
-    last = results[len(tasks) - 1]
+    plans = {label: (base, *prepare(base, cases, out / label)) for label, (base, cases) in built.items()}
+    ensembles, (last,) = run_ensembles(plans, [(perturbed, out / f"{name}-perturbed")], scheduler, workers, log)
     t_end = perturbed.run.t_end_s
     robustness = [ensemble_robustness(label, ensembles[label], plans[label][0].run.t_end_s) for label in plans]
     robustness.append(robustness_check(f"{name}-perturbed (lattice, {key} = {value:g})", last["summary"] or None, t_end,
@@ -218,29 +209,22 @@ def validate_regime(out: str | Path, members: int = 8, workers: int = 2, schedul
     :func:`validate_suspension` folder whose members of a case are taken where its case (and so
     every member) is the same: its finished members are not run again and its files are left as
     they are (this study's ensemble files are written in ``out``)."""
-    from .sweep import run_cases
-
     flat = overrides_of([f"random.jitter_spacings={JITTER_SPACINGS!r}", *overrides])
     specs = {(s, c): (c, {**flat, "flow.cohesion_m_s2": float(s)}) for s in cohesions for c in REGIME_CASES}
-    for base, sets in specs.values():  # every case valid before anything is written
-        member_cases(base, members, sets)
+    built = {key: member_cases(base, members, sets) for key, (base, sets) in specs.items()}  # all valid first
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "validation.json").unlink(missing_ok=True)
     plans = {}
-    for (s, c), (base, sets) in specs.items():
-        case, folder, runs = plans[(s, c)] = prepare(base, members, out / f"cohesion-{s:g}" / c, sets)
+    for (s, c), (case, cases) in built.items():
+        folder, runs = prepare(case, cases, out / f"cohesion-{s:g}" / c)
         other = Path(reuse) / c if reuse is not None else None
         if other is not None and (other / "case.toml").is_file() and (other / "case.toml").read_text() == case_toml(case):
             # the same members: run (or skip) them in the suspension validation's folders; the
             # ensemble's own files stay here
-            plans[(s, c)] = (case, folder, [(m, other / "members" / Path(f).name) for m, f in runs])
-    tasks = [run for _, _, runs in plans.values() for run in runs]
-    results = run_cases(tasks, scheduler, workers, log, label="run")
-    ensembles, start = {}, 0
-    for key, (base, folder, runs) in plans.items():
-        ensembles[key] = collect(base, folder, runs, {k: results[start + k] for k in range(len(runs))})
-        start += len(runs)
+            runs = [(m, other / "members" / Path(f).name) for m, f in runs]
+        plans[(s, c)] = (case, folder, runs)
+    ensembles, _ = run_ensembles(plans, [], scheduler, workers, log)
     regimes, robustness = [], []
     for s in cohesions:
         strong, weak = (ensembles[(s, c)] for c in REGIME_CASES)
