@@ -133,6 +133,24 @@ def test_bad_ensemble_input_is_one_line_exit_2_and_writes_nothing(tmp_path, run_
     assert _listing(tmp_path) == before
 
 
+@pytest.mark.parametrize("out,message", [("bad\0name", "not a usable path"), (".", "name the ensemble folder itself"),
+                                         ("FILE/e", "is not a folder")])
+def test_an_unusable_ensemble_folder_is_one_line_exit_2(tmp_path, run_cli, out, message):
+    from dropsph.config import CaseError
+    from dropsph.ensemble import ensemble_folder
+    from dropsph.scenarios import load_case
+
+    if out.startswith("FILE"):
+        (tmp_path / "FILE").write_text("a file, not a folder")
+        out = str(tmp_path / out)
+
+    with pytest.raises(CaseError, match=message):
+        ensemble_folder(load_case("suspension-small-weak"), out)
+    if "\0" not in out:
+        r = run_cli("ensemble", "suspension-small-weak", "--members", "2", "--set", "random.jitter_spacings=0.05", "--out", out)
+        assert r.returncode == 2 and r.stderr.count("\n") == 1 and message in r.stderr, r.stderr
+
+
 def test_a_case_without_random_inputs_names_what_would_give_some(tmp_path, run_cli):
     r = run_cli("ensemble", "fig1-d2law", "--members", "3", "--out", str(tmp_path / "e"))
     assert r.returncode == 2 and "a 'droplet' case has none" in r.stderr

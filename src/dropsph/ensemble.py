@@ -59,9 +59,12 @@ def member_cases(spec: str, members: int, overrides: dict | None = None):
 
 
 def ensemble_folder(base, out: str | Path | None) -> Path:
-    """``out``, or ``ensembles/<case name>``; refuses a file and a non-empty folder that is not an
+    """``out``, or ``ensembles/<case name>``; refuses an unusable path or parent
+    (:func:`~dropsph.runner.check_writable`), a file and a non-empty folder that is not an
     ensemble of this case."""
-    folder = Path(out) if out else Path("ensembles") / base.name
+    from .runner import check_writable
+
+    folder = check_writable(out if out else Path("ensembles") / base.name, "ensemble folder")
     if folder.exists() and not folder.is_dir():
         raise CaseError(f"--out {folder}: is a file, not an ensemble folder")
     if folder.is_dir() and any(folder.iterdir()):

@@ -63,24 +63,15 @@ def is_run_folder(path: Path) -> bool:
     return path.is_dir() and ((path / "config.toml").is_file() or (path / "summary.json").is_file())
 
 
-def check_out(out: str | Path, force: bool = False, locked: bool = False) -> Path:
-    """The run folder ``out``, checked before anything is written: a name of its own (not ``.``,
-    ``..`` or ``/``), not a file, not a folder dropsph did not write, a parent that is a folder
-    this process may write in, no other process writing it (unless this one holds its lock,
-    ``locked``), and a finished or broken run there only with ``force``.
-    :class:`~dropsph.config.CaseError` with one line otherwise."""
+def check_writable(out: str | Path, what: str = "run folder") -> Path:
+    """``out`` as a path that names a folder of its own (not ``.``, ``..`` or ``/``, no NUL) whose
+    nearest existing parent is a folder this process may write in; one-line CaseError otherwise."""
     text = str(out)
     if "\0" in text or not text.strip():
         raise CaseError(f"--out: not a usable path ({text!r})")
     out = Path(out)
     if out.name in ("", ".", "..") or out.resolve() == Path(out.resolve().anchor):
-        raise CaseError(f"--out {text}: name the run folder itself (e.g. runs/my-run), not {text}")
-    work = partial_folder(out)
-    for path in (out, work):
-        if path.exists() and not path.is_dir():
-            raise CaseError(f"--out {text}: {path} is a file; a run writes a folder (nothing was changed)")
-    if out.exists() and not is_run_folder(out) and any(out.iterdir()):
-        raise CaseError(f"--out {text}: exists and is not a dropsph run folder (nothing was changed)")
+        raise CaseError(f"--out {text}: name the {what} itself (e.g. runs/my-run), not {text}")
     parent = out.resolve().parent
     while not parent.exists():
         parent = parent.parent
@@ -88,6 +79,23 @@ def check_out(out: str | Path, force: bool = False, locked: bool = False) -> Pat
         raise CaseError(f"--out {text}: {parent} is not a folder")
     if not os.access(parent, os.W_OK | os.X_OK):
         raise CaseError(f"--out {text}: cannot write in {parent}")
+    return out
+
+
+def check_out(out: str | Path, force: bool = False, locked: bool = False) -> Path:
+    """The run folder ``out``, checked before anything is written: a name of its own (not ``.``,
+    ``..`` or ``/``), not a file, not a folder dropsph did not write, a parent that is a folder
+    this process may write in, no other process writing it (unless this one holds its lock,
+    ``locked``), and a finished or broken run there only with ``force``.
+    :class:`~dropsph.config.CaseError` with one line otherwise."""
+    text = str(out)
+    out = check_writable(out)
+    work = partial_folder(out)
+    for path in (out, work):
+        if path.exists() and not path.is_dir():
+            raise CaseError(f"--out {text}: {path} is a file; a run writes a folder (nothing was changed)")
+    if out.exists() and not is_run_folder(out) and any(out.iterdir()):
+        raise CaseError(f"--out {text}: exists and is not a dropsph run folder (nothing was changed)")
     lock = FolderLock(out)
     holder = None if locked else lock.holder()
     if holder is not None:
