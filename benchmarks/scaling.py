@@ -2,9 +2,10 @@
 
 2-D: the suspension droplet of ``suspension-large-strong`` (solid discs of 4 spacings on a pitch
 of 7, pair force, scaled drying) with its radius set for about 1k, 4k, 16k, 64k and 256k
-particles.  3-D (``--dim 3``): a liquid ball of about 10k, 30k and 100k particles through the
-same solver (no 3-D suspension builder yet), started with a random velocity field so that its
-pressure solve has a right-hand side.  Each size runs in a fresh interpreter (its own peak
+particles.  3-D (``--dim 3``): the 3-D suspension droplet of ``suspension3d-small-strong``
+(solid balls of 2 spacings on a pitch of 4) of about 10k, 30k and 100k particles; ``--ball``: a
+liquid ball instead, started with a random velocity field so that its pressure solve has a
+right-hand side (the table's earlier 3-D rows).  Each size runs in a fresh interpreter (its own peak
 memory) for ``--warm`` steps that are not timed (compilation) and ``--steps`` that are (each with its
 ``stable_dt``); one JSON line per size: ``particles``, ``bodies``, ``s_per_step``,
 ``us_per_particle_step`` by phase (``neighbours``: the pair lists (Verlet list); ``forces``: viscosity, body
@@ -14,7 +15,7 @@ the rigid-body projection, motion and contacts; ``rest``: everything else), the 
 its ``tol`` and ``iterations`` (median over the timed steps; 0 for the direct solve) and
 ``peak_rss_MB``.
 
-    python benchmarks/scaling.py [--dim 2] [--sizes 1000,4000,16000] [--steps 3] [--warm 1]
+    python benchmarks/scaling.py [--dim 2|3] [--ball] [--sizes 1000,4000,16000] [--steps 3] [--warm 1]
 
 The default sizes stop at 64k (a 2-D step there takes about 3.5 s); pass
 ``--sizes 1000,4000,16000,64000,256000`` for the whole table (the 256k size needs about 3.2 GB).
@@ -47,7 +48,7 @@ def _timed(owner, name, bucket, spent):
     setattr(owner, name, wrapper)
 
 
-def _solver(dim: int, particles: int):
+def _solver(dim: int, particles: int, ball_only: bool = False):
     import numpy as np
 
     if dim == 2:
@@ -63,6 +64,12 @@ def _solver(dim: int, particles: int):
             cohesion=f.cohesion_m_s2, liquid_solid=f.liquid_solid, solid_solid=f.solid_solid, liquid_liquid=f.liquid_liquid,
             density=f.density_kg_m3, viscosity=f.viscosity_Pa_s, layers_per_s=case.drying.layers_per_s,
             shifting=f.shifting, relax=f.relax, cutoff_spacings=case.numerics.cutoff_spacings)
+    if not ball_only:
+        from dropsph.scenarios import builtin_case
+        from dropsph.scenarios.suspension import build_suspension
+
+        radius = (3.0 * particles / (4.0 * math.pi)) ** (1.0 / 3.0) * SPACING
+        return build_suspension(builtin_case("suspension3d-small-strong", [f"geometry.radius_m={radius!r}"]))
     from dropsph.lattice import ball
     from dropsph.scenarios.capillary_drop import liquid_drop
 
@@ -72,12 +79,12 @@ def _solver(dim: int, particles: int):
     return solver
 
 
-def measure(dim: int, particles: int, steps: int, warm: int) -> dict:
+def measure(dim: int, particles: int, steps: int, warm: int, ball_only: bool = False) -> dict:
     """One size in this interpreter (see the module docstring)."""
     from dropsph import isph, verlet
     from dropsph.physics import projection, rigid
 
-    solver = _solver(dim, particles)
+    solver = _solver(dim, particles, ball_only)
     dt_max = 5e-3
     for _ in range(warm):
         solver.step(min(dt_max, solver.stable_dt()))
@@ -100,7 +107,8 @@ def measure(dim: int, particles: int, steps: int, warm: int) -> dict:
     scale = 1e6 / (n * steps)
     out = {k: v * scale for k, v in spent.items()}
     out["rest"] = (total - sum(spent.values())) * scale
-    return {"benchmark": "scaling", "dim": dim, "particles": n, "bodies": 0 if solver.bodies is None else solver.bodies.count,
+    return {"benchmark": "scaling", "dim": dim, "case": "liquid ball" if dim == 3 and ball_only else "suspension droplet",
+            "particles": n, "bodies": 0 if solver.bodies is None else solver.bodies.count,
             "steps": steps, "s_per_step": total / steps, "us_per_particle_step": out,
             "method": "+".join(sorted(used)), "tol": solver.models.tol, "iterations": statistics.median(iterations),
             "peak_rss_MB": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0}
@@ -112,15 +120,16 @@ def main() -> None:
     ap.add_argument("--sizes", default=None, help="comma-separated particle counts")
     ap.add_argument("--steps", type=int, default=3)
     ap.add_argument("--warm", type=int, default=1)
+    ap.add_argument("--ball", action="store_true", help="3-D: a liquid ball instead of the suspension droplet")
     ap.add_argument("--one", type=int, default=None, help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.one is not None:
-        print(json.dumps(measure(args.dim, args.one, args.steps, args.warm)), flush=True)
+        print(json.dumps(measure(args.dim, args.one, args.steps, args.warm, args.ball)), flush=True)
         return
     sizes = args.sizes or ("1000,4000,16000,64000" if args.dim == 2 else "10000,30000")
     for size in (int(s) for s in sizes.split(",")):
         cmd = [sys.executable, __file__, "--dim", str(args.dim), "--one", str(size), "--steps", str(args.steps),
-               "--warm", str(args.warm)]
+               "--warm", str(args.warm)] + (["--ball"] if args.ball else [])
         done = subprocess.run(cmd, capture_output=True, text=True)
         if done.returncode != 0:
             print(json.dumps({"benchmark": "scaling", "dim": args.dim, "particles_asked": size,

@@ -83,6 +83,11 @@ def _setup(kind: str, place: Path, finished: Path):
     if kind == "sweep is a folder":
         (place / "sweep.toml").mkdir()
         return ("sweep", "sweep.toml"), "sweep.toml"
+    if kind in ("sweep out is a file", "sweep out parent is a file", "sweep out NUL"):
+        (place / "s.toml").write_text('base = "suspension-small-weak"\n[grid]\n"flow.liquid_solid" = [0.9, 1.2]\n')
+        (place / "file").write_text("x")
+        out = {"sweep out is a file": "file", "sweep out parent is a file": "file/s", "sweep out NUL": "s\0x"}[kind]
+        return ("sweep", "s.toml", "--out", out), "--out"
     if kind == "figure damaged history":
         bad = _copy(finished, place / "bad")
         (bad / "history.csv").write_text("t_s,liquid_mass_kg\n0.0,abc\n1.0\n")
@@ -134,6 +139,11 @@ def _setup(kind: str, place: Path, finished: Path):
         "ensemble seed not whole": (("ensemble", "suspension-small-weak", "--members", "3", "--set", "random.seed=2.5",
                                      "--set", "random.jitter_spacings=0.05", "--out", "e"), "random.seed"),
         "ensemble no randomness": (("ensemble", "suspension-small-weak", "--members", "3", "--out", "e"), "no random inputs"),
+        "suspension dim 4": (("run", "suspension-large-strong", "--quiet", "--set", "geometry.dim=4", "--out", "r"),
+                             "geometry.dim"),
+        "droplet dim": (("run", "fig1-d2law", "--quiet", "--set", "geometry.dim=3", "--out", "r"), "geometry.dim"),
+        "3-D packing does not fit": (("run", "suspension3d-small-weak", "--quiet", "--set", "random.solid_placement=random",
+                                      "--set", "geometry.solid_pitch_spacings=2", "--out", "r"), "random.solid_placement"),
     }
     return cli[kind]
 
@@ -148,7 +158,7 @@ KINDS = ["t_end inf", "t_end huge", "interval 1e-12", "interval 1e-9", "interval
          "validate resolutions abc", "validate resolutions nan", "validate capillarity set", "validate unknown",
          "validate members 0", "validate members x", "validate regime members 1", "validate fig1 members",
          "validate suspension bad key", "validate regime bad value", "ensemble members 0", "ensemble seed not whole",
-         "ensemble no randomness",
+         "ensemble no randomness", "sweep out is a file", "sweep out parent is a file", "sweep out NUL", "suspension dim 4", "droplet dim", "3-D packing does not fit",
          "surface tension negative", "surface tension nan", "surface tension on a droplet"]
 
 

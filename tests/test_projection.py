@@ -339,3 +339,82 @@ def test_taylor_green_vortex_decays_at_the_viscous_rate_early_on(method):
     rate = -np.log(np.sum(p.v ** 2) / ke0) / solver.t
     assert abs(rate / (4 * nu * k * k) - 1) < 0.01
     assert np.all((p.x >= 0) & (p.x < L))  # wrapped back into the periodic cell
+
+
+def test_the_iterative_solve_is_repeatable_and_leaves_numpy_random_alone():
+    """pyamg draws the start vector of its spectral-radius estimate from numpy's global
+    generator: one matrix must give one answer (runs repeat and resume bit for bit), and the
+    caller's random stream is not consumed."""
+    import pyamg
+
+    from dropsph.physics.projection import PressureSolver
+
+    A = pyamg.gallery.poisson((60, 60), format="csr")
+    b = np.random.default_rng(3).normal(size=A.shape[0])
+    solver = PressureSolver(tol=1e-3, method="amg", drop=0.0)
+    np.random.seed(11)
+    x1 = solver.solve(A, b)
+    after = np.random.rand()
+    np.random.seed(12)
+    x2 = solver.solve(A, b)
+    np.random.seed(11)
+    assert np.random.rand() == after  # the solve drew nothing from the caller's stream
+    assert solver.used == "amg" and np.array_equal(x1, x2)
+
+
+def test_the_matrix_free_exact_operator_equals_the_matrix():
+    """``ExactOperator``'s product and diagonal against the assembled ``V D G`` (2-D, 3-D, mirror
+    and periodic ghosts)."""
+    from dropsph.neighbours import Boundaries
+    from dropsph.physics.projection import ExactOperator
+
+    l0 = 0.25e-3
+    rng = np.random.default_rng(5)
+    layouts = [(lattice.ball(12 * l0, l0, 2), Boundaries()),
+               (lattice.box((0, 0), (10 * l0, 10 * l0), l0), Boundaries(mirror=((0, 0.0),), periodic=((1, 0.0, 10 * l0),))),
+               (lattice.ball(5 * l0, l0, 3), Boundaries()),
+               (lattice.box((0, 0, 0), (6 * l0,) * 3, l0), Boundaries(mirror=((2, 0.0),), periodic=((0, 0.0, 6 * l0),)))]
+    for x, b in layouts:
+        x = x + 0.1 * l0 * rng.standard_normal(x.shape)
+        for axis, at in b.mirror:
+            x[:, axis] = at + np.abs(x[:, axis] - at)
+        pairs = build_pairs(x, 1.55 * l0, b)
+        n = len(x)
+        vol = np.full(n, l0 ** x.shape[1])
+        rho = RHO * (1 + 0.1 * rng.random(n))
+        free = free_surface(vol, pairs, 0.75)
+        A, _, _ = exact_projection_matrix(vol, vol * rho, rho, pairs, free)
+        op = ExactOperator(vol, vol * rho, rho, pairs, free)
+        for _ in range(3):
+            q = rng.normal(size=n)
+            assert np.abs(op.matvec(q) - A @ q).max() <= 1e-12 * np.abs(A @ q).max()
+        d = op.diagonal()
+        assert np.all(d > 0)
+        if not b.mirror:  # exact from each particle's own pairs; with mirror ghosts a preconditioner
+            assert np.allclose(d, A.diagonal(), rtol=1e-10, atol=0)
+
+
+def test_the_3d_droplet_projects_matrix_free_to_the_solver_tolerance(monkeypatch):
+    """``auto`` takes the matrix-free CG for a 3-D droplet of a few thousand particles: the
+    divergence left is below the tolerance of the predictor's, as with the assembled matrix, and
+    a solve that cannot converge falls back to the matrix (the run goes on)."""
+    from dropsph.scenarios.suspension import suspension_droplet
+
+    s = suspension_droplet(8, L0, 2, 4, relax=0.0, layers_per_s=0.0, dim=3, solids=False)  # no rigid projection after
+    s.p.v = 1e-3 * np.random.default_rng(2).normal(size=s.p.v.shape)
+    assert s.models.solver.uses_matrix_free(s.p.n, 3) and not s.models.solver.uses_matrix_free(s.p.n, 2)
+    assert not s.models.solver.uses_matrix_free(s.p.n, 3, symmetric=False)
+    s.step(1e-4)
+    last = s.last
+    free = last["free"]
+    vol = s.flow_mass / s.p.rho
+    before = divergence(last["v_star"], vol, last["pairs"])[~free]
+    after = divergence(s.p.v, vol, last["pairs"])[~free]
+    assert s.models.solver.used == "matrix-free" and s.models.solver.iterations > 0
+    assert np.linalg.norm(after) < s.models.tol * 1.01 * np.linalg.norm(before)
+    # a preconditioner that is no use (a diagonal with a zero): the assembled matrix's solve takes over
+    from dropsph.physics.projection import ExactOperator
+
+    monkeypatch.setattr(ExactOperator, "diagonal", lambda self: np.zeros(self.shape[0]))
+    s.step(1e-4)
+    assert s.models.solver.used.startswith("amg")

@@ -39,12 +39,13 @@ def test_suspension_claims_of_the_paper(tmp_path):
 
 def test_the_claims_as_the_capillarity_becomes_quasi_static(tmp_path):
     """``dropsph validate regime --members 8``: the large-solid claims at three capillary-to-drying
-    time ratios, each with its intervals; every member finishes (the claims are reported, held or not)."""
-    from dropsph.suspension_validation import REGIME_COHESIONS, validate_regime
+    time ratios (the paper's drying rate, a half and a quarter of it), each with its intervals;
+    every member finishes (the claims are reported, held or not)."""
+    from dropsph.suspension_validation import REGIMES, validate_regime
 
     path = os.environ.get("DROPSPH_REGIME_RECORD")
     record = json.loads(Path(path).read_text()) if path else validate_regime(tmp_path, members=8)
-    assert record["members"] >= 8 and [g["cohesion_m_s2"] for g in record["regimes"]] == list(REGIME_COHESIONS)
+    assert record["members"] >= 8 and [(g["cohesion_m_s2"], g["layers_per_s"]) for g in record["regimes"]] == list(REGIMES)
     ratios = [g["capillary_over_drying_time"] for g in record["regimes"]]
     assert ratios[0] > ratios[1] > ratios[2]
     for g in record["regimes"]:

@@ -184,20 +184,28 @@ def test_validate_regime_reports_the_claims_per_capillary_to_drying_ratio(tmp_pa
     from dropsph.suspension_validation import validate_regime
 
     lines = []
-    rec = validate_regime(tmp_path / "r", members=2, overrides=TINY, cohesions=(1.0, 4.0), log=lines.append)
-    assert [g["cohesion_m_s2"] for g in rec["regimes"]] == [1.0, 4.0]
-    first, second = (g["capillary_over_drying_time"] for g in rec["regimes"])
-    assert abs(second / first - 0.5) < 1e-9  # the capillary time falls as s^-1/2, the drying time stays
-    assert all(len(g["claims"]) == 3 for g in rec["regimes"]) and rec["passed"] and len(rec["checks"]) == 4
-    assert "s = 4 m/s^2" in rec["regimes"][1]["claims"][0]["name"]
+    rec = validate_regime(tmp_path / "r", members=2, overrides=TINY, regimes=((1.0, 5.0), (1.0, 2.5), (4.0, 5.0)),
+                          log=lines.append)
+    assert [(g["cohesion_m_s2"], g["layers_per_s"]) for g in rec["regimes"]] == [(1.0, 5.0), (1.0, 2.5), (4.0, 5.0)]
+    first, slower, stronger = (g["capillary_over_drying_time"] for g in rec["regimes"])
+    # half the drying rate doubles the drying time; four times the strength halves the capillary time
+    assert abs(slower / first - 0.5) < 1e-9 and abs(stronger / first - 0.5) < 1e-9
+    assert [g["t_end_s"] for g in rec["regimes"]] == [0.03, 0.06, 0.03]  # the same liquid dried in each
+    slow = json.loads((tmp_path / "r" / "s-1_layers-2.5" / "suspension-large-weak" / "members" / "000" / "summary.json")
+                      .read_text())
+    assert slow["t_end_s"] == pytest.approx(0.06) and slow["capillary_over_drying_time"] == pytest.approx(slower)
+    assert all(len(g["claims"]) == 3 for g in rec["regimes"]) and rec["passed"] and len(rec["checks"]) == 6
+    assert "2.5 layers/s, s = 1 m/s^2" in rec["regimes"][1]["claims"][0]["name"]
+    assert "s = 4 m/s^2" in rec["regimes"][2]["claims"][0]["name"]
     assert json.loads((tmp_path / "r" / "validation.json").read_text())["members"] == 2
-    assert sum(line.startswith("run ") for line in lines) == 8
+    assert sum(line.startswith("run ") for line in lines) == 12
     # another study reusing the first one's members of the same cases: none run again, none of its files rewritten
-    first = tmp_path / "r" / "cohesion-1"
+    first = tmp_path / "r" / "s-1_layers-5"
     stamps = {p: p.stat().st_mtime_ns for p in first.rglob("*") if p.is_file()}
     again = []
-    rec2 = validate_regime(tmp_path / "r2", members=2, overrides=TINY, cohesions=(1.0,), reuse=first, log=again.append)
+    rec2 = validate_regime(tmp_path / "r2", members=2, overrides=TINY, regimes=((1.0, 5.0),), reuse=first,
+                           log=again.append)
     assert len(again) == 4 and all("skipped (finished)" in line for line in again)
     assert {p: p.stat().st_mtime_ns for p in first.rglob("*") if p.is_file()} == stamps
     assert rec2["regimes"][0]["claims"] == rec["regimes"][0]["claims"]
-    assert (tmp_path / "r2" / "cohesion-1" / "suspension-large-strong" / "ensemble.json").exists()
+    assert (tmp_path / "r2" / "s-1_layers-5" / "suspension-large-strong" / "ensemble.json").exists()

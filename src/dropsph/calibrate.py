@@ -47,24 +47,35 @@ from .physics.pairwise import pair_force, strength_table
 
 
 def flat_surface_tension(s: float, spacing: float = 0.25e-3, cutoff_spacings: float = 3.1, density: float = 998.0,
-                         width_spacings: int = 8, thickness_spacings: int = 20) -> float:
-    """Surface tension [N/m] of a flat lattice surface for the pair strength ``s`` [m s^-2] (2-D)."""
+                         width_spacings: int = 8, thickness_spacings: int = 20, dim: int = 2) -> float:
+    """Surface tension [N/m] of a flat lattice surface for the pair strength ``s`` [m s^-2]: a
+    slab periodic along its ``width_spacings`` (2-D: x; 3-D: x and y), its normal the last axis."""
     L = width_spacings * spacing
-    x = box((0.0, 0.0), (L, thickness_spacings * spacing), spacing)
+    x = box((0.0,) * dim, (L,) * (dim - 1) + (thickness_spacings * spacing,), spacing)
     cutoff = cutoff_spacings * spacing
-    pairs = build_pairs(x, smoothing_length(spacing, cutoff_spacings), Boundaries(periodic=((0, 0.0, L),)))
+    periodic = tuple((a, 0.0, L) for a in range(dim - 1))
+    pairs = build_pairs(x, smoothing_length(spacing, cutoff_spacings), Boundaries(periodic=periodic))
     return _slab_tension(x, np.zeros_like(x), pairs, spacing, cutoff, s, density, L)
 
 
 def _slab_tension(x, v, pairs, spacing, cutoff, s, density, L):
-    """Kirkwood-Buff sum of a periodic slab (two surfaces, normal y): pair forces (each pair is
-    listed from both sides, hence 1/2) and the kinetic term."""
+    """Kirkwood-Buff sum of a periodic slab (two surfaces, normal the last axis): pair forces
+    (each pair is listed from both sides, hence 1/2) and the kinetic term, ``p_N - p_T`` with
+    ``p_T`` the mean of the tangential components, over the area ``L^(dim-1)`` of each surface."""
+    dim = x.shape[1]
     f = pair_force(pairs.r, spacing, cutoff, s)
-    w = f * (pairs.xij[:, 1] ** 2 - pairs.xij[:, 0] ** 2) / np.where(pairs.r > 0, pairs.r, np.inf)
-    m = density * spacing**2
+    if dim == 2:
+        normal_minus_tangential = pairs.xij[:, 1] ** 2 - pairs.xij[:, 0] ** 2
+    else:
+        normal_minus_tangential = pairs.xij[:, -1] ** 2 - np.mean(pairs.xij[:, :-1] ** 2, axis=1)
+    w = f * normal_minus_tangential / np.where(pairs.r > 0, pairs.r, np.inf)
+    m = density * spacing**dim
     u = v - v.mean(axis=0)
-    kinetic = m * float(np.sum(u[:, 1] ** 2 - u[:, 0] ** 2))  # p_N - p_T of the agitation
-    return float((0.5 * m * w.sum() + kinetic) / (2.0 * L))
+    if dim == 2:
+        kinetic = m * float(np.sum(u[:, 1] ** 2 - u[:, 0] ** 2))  # p_N - p_T of the agitation
+    else:
+        kinetic = m * float(np.sum(u[:, -1] ** 2 - np.mean(u[:, :-1] ** 2, axis=1)))
+    return float((0.5 * m * w.sum() + kinetic) / (2.0 * L ** (dim - 1)))
 
 
 class _Sampled(Job):

@@ -25,9 +25,11 @@ def _cmd_cases(args) -> int:
 
         print(reference(), end="")
         return 0
-    for name in cases.names():
+    names = cases.names()
+    width = max(len(n) for n in names) + 1
+    for name in names:
         desc = tomllib.loads(cases.text(name)).get("description", "")
-        print(f"{name:24s} {desc}")
+        print(f"{name:{width}s} {desc}")
     return 0
 
 

@@ -39,6 +39,7 @@ class Geometry(_Section):
     solid_diameter_spacings: float = Field(4.0, ge=1, le=20, description="suspension: diameter of each solid disc, spacings")
     solid_pitch_spacings: float = Field(7.0, ge=1, le=40, description="suspension: distance between solid centres on their square lattice, spacings (sets the solid fraction)")
     solids: bool = Field(True, description="suspension: place the solid discs (false: a liquid disc without solids, the control of the drying rate)")
+    dim: Literal[2, 3] = Field(2, description="suspension: 2 (the paper's disc with solid discs) or 3 (a sphere with solid balls; diameter and pitch as in 2-D)")
 
 
 class Flow(_Section):

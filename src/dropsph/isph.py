@@ -39,7 +39,7 @@ from .physics.capillarity import capillary_time_step, csf_acceleration, surface_
 from .physics.pairwise import cohesion_acceleration
 from .physics.evaporation import remove_mass
 from .physics.momentum import pressure_acceleration, viscous_acceleration
-from .physics.projection import (PressureSolver, divergence, exact_projection_operator, free_surface,
+from .physics.projection import (ExactOperator, PressureSolver, divergence, exact_projection_operator, free_surface,
                                  free_surface_renormalisation, ppe_matrix, renormalised_rows)
 from .physics.rigid import RigidBodies
 from .physics.shifting import shifting_displacement
@@ -195,21 +195,26 @@ class FlowSolver:
         if m.relax > 0:
             rho_star = density_summation(self.flow_mass, pairs_s)
             rhs = rhs + m.relax * (p.rho - rho_star) / (p.rho * dt * dt)
-        if m.ppe == "exact":
-            A = exact_projection_operator(vol, self.flow_mass, p.rho, pairs_s, free, renormal)
-        elif m.ppe == "shao-lo":
-            A = ppe_matrix(vol, p.rho, pairs_s, self.eta, free)
-        else:
+        if m.ppe not in ("exact", "shao-lo"):
             raise ValueError(f"ppe must be 'exact' or 'shao-lo', got {m.ppe!r}")
         b = np.where(free, 0.0, -vol * rhs)
         enclosed = bool(np.any(active)) and not np.any(free & active)
-        if enclosed:
-            # the pressure of an enclosed liquid is defined up to a constant: the right-hand side
-            # loses its mean over the liquid (its component along the constant) and a tiny diagonal
-            # shift makes the matrix regular for the direct solve (relative change of the solution ~1e-12)
-            b = np.where(free, 0.0, b - b[~free].mean())
-            A = (A + sp.identity(A.shape[0], format="csr") * (1e-12 * A.diagonal().max())).tocsr()
-        pres = m.solver.solve(A, b, x0=np.where(free, 0.0, self.pressure), symmetric=renormal is None)
+        x0 = np.where(free, 0.0, self.pressure)
+        pres = None
+        if m.ppe == "exact" and not enclosed and m.solver.uses_matrix_free(p.n, p.x.shape[1], renormal is None):
+            pres = m.solver.solve_operator(ExactOperator(vol, self.flow_mass, p.rho, pairs_s, free), b, x0)
+        if pres is None:
+            if m.ppe == "exact":
+                A = exact_projection_operator(vol, self.flow_mass, p.rho, pairs_s, free, renormal)
+            else:
+                A = ppe_matrix(vol, p.rho, pairs_s, self.eta, free)
+            if enclosed:
+                # the pressure of an enclosed liquid is defined up to a constant: the right-hand side
+                # loses its mean over the liquid (its component along the constant) and a tiny diagonal
+                # shift makes the matrix regular for the direct solve (relative change of the solution ~1e-12)
+                b = np.where(free, 0.0, b - b[~free].mean())
+                A = (A + sp.identity(A.shape[0], format="csr") * (1e-12 * A.diagonal().max())).tocsr()
+            pres = m.solver.solve(A, b, x0=x0, symmetric=renormal is None)
         pres = np.where(free, 0.0, pres)
         if enclosed:
             pres = np.where(free, 0.0, pres - pres[~free].mean())

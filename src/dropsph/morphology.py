@@ -10,12 +10,15 @@ The paper judges its suspension runs (Figures 2 and 3) by eye: solids "stay wett
 * **Surface solid fraction** (:func:`surface_solid_fraction`): the share of the droplet's
   surface area (CSF surface weights, colour 1 on liquid and solid) that lies on solid particles.
 * **Porosity and pores** (:func:`pore_structure`): the particle set is voxelised (each particle
-  a disc/ball of its volume); the *envelope* is the condensed set closed with a disc of
-  ``closing_spacings * l0`` and with its holes filled (scipy.ndimage); the *pore space* is the
-  envelope minus the solids, whether it is still filled with liquid or already empty.  Porosity
-  is the pore share of the envelope; the pore-size distribution is the granulometry of the pore
-  space (volume share reachable by a disc of diameter ``d``: the morphological opening, computed
-  from distance maps; Münch & Holzer 2008), its volume-weighted mean the mean pore size.
+  in 2-D the disc of its area ``l0^2``, in 3-D the cube of its lattice cell: a ball of its
+  volume would leave the cells' corners as false pores; the radial structure below labels voxels
+  by their nearest particle and images the particles as discs and balls); the *envelope* is the
+  condensed set closed with a disc of ``closing_spacings * l0`` and with its holes filled
+  (scipy.ndimage); the *pore space* is the envelope minus the solids, whether it is still filled
+  with liquid or already empty. Porosity is the pore share of the envelope; the pore-size
+  distribution is the granulometry of the pore space (volume share reachable by a disc of
+  diameter ``d``: the morphological opening, computed from distance maps; Münch & Holzer 2008),
+  its volume-weighted mean the mean pore size.
 * **Radial structure** (:func:`radial_structure`): each envelope voxel takes the phase of its
   nearest particle (void in holes wider than the closing disc); about the envelope's centroid,
   with ``R`` its equivalent radius, the solid and liquid fractions of shells one spacing wide
@@ -111,9 +114,9 @@ def _ball(radius_vox: int, dim: int) -> np.ndarray:
     return sum(g * g for g in grids) <= radius_vox * radius_vox + 1e-9
 
 
-def voxelise(x: np.ndarray, radius: float, voxel: float, lower: np.ndarray, shape: tuple) -> np.ndarray:
-    """Boolean image of the union of balls of ``radius`` [m] around ``x`` on a grid of ``voxel`` [m]
-    starting at ``lower``."""
+def voxelise(x: np.ndarray, radius: float, voxel: float, lower: np.ndarray, shape: tuple, cube: bool = False) -> np.ndarray:
+    """Boolean image of the union of balls of ``radius`` [m] (``cube``: of axis-aligned cubes of
+    half-side ``radius``) around ``x`` on a grid of ``voxel`` [m] starting at ``lower``."""
     img = np.zeros(shape, dtype=bool)
     if len(x) == 0:
         return img
@@ -124,7 +127,8 @@ def voxelise(x: np.ndarray, radius: float, voxel: float, lower: np.ndarray, shap
     for off in offs:
         idx = centre + off
         pos = lower + (idx + 0.5) * voxel
-        inside = np.sum((pos - x) ** 2, axis=1) <= radius * radius
+        inside = (np.all(np.abs(pos - x) <= radius, axis=1) if cube else
+                  np.sum((pos - x) ** 2, axis=1) <= radius * radius)
         inside &= np.all((idx >= 0) & (idx < np.asarray(shape)), axis=1)
         img[tuple(idx[inside].T)] = True
     return img
@@ -145,10 +149,11 @@ class StructureImages:
 
 
 def structure_images(x: np.ndarray, phase: np.ndarray, spacing: float, voxels_per_spacing: int = 4,
-                     closing_spacings: float = 2.0) -> StructureImages | None:
-    """The images of the module docstring: each particle a disc/ball of its volume ``l0^dim``;
-    the envelope is the condensed set closed with a disc of ``closing_spacings * l0`` with its
-    holes filled.  None without condensed particles."""
+                     closing_spacings: float = 2.0, cells: bool = False) -> StructureImages | None:
+    """The images of the module docstring: each particle the disc (2-D) or ball (3-D) of its
+    volume ``l0^dim``, or with ``cells`` in 3-D the cube of its lattice cell; the envelope is the
+    condensed set closed with a disc of ``closing_spacings * l0`` with its holes filled.  None
+    without condensed particles."""
     x = np.asarray(x, float)
     phase = np.asarray(phase)
     dim = x.shape[1]
@@ -156,15 +161,18 @@ def structure_images(x: np.ndarray, phase: np.ndarray, spacing: float, voxels_pe
     cond = (phase == Phase.LIQUID) | (phase == Phase.SOLID)
     if not np.any(cond):
         return None
-    # a ball of the particle's volume l0^dim
-    radius = spacing * ((1.0 / np.pi) ** 0.5 if dim == 2 else (3.0 / (4.0 * np.pi)) ** (1.0 / 3.0))
+    # 2-D: the disc of the particle's area l0^2 (at 4 voxels per spacing exactly the 16 voxels of
+    # its lattice cell); 3-D with ``cells``: the cube of its cell (a ball of its volume leaves the
+    # cell's corners, 1/8 of a solid lattice at 4 voxels per spacing, empty)
+    cube = cells and dim == 3
+    radius = spacing * ((1.0 / np.pi) ** 0.5 if dim == 2 else 0.5 if cube else (3.0 / (4.0 * np.pi)) ** (1.0 / 3.0))
     if dim == 1:
         radius = 0.5 * spacing
     pad = closing_spacings * spacing + 2.0 * spacing
     lower = x[cond].min(axis=0) - pad
     shape = tuple(int(v) for v in np.ceil((x[cond].max(axis=0) + pad - lower) / voxel))
-    condensed = voxelise(x[cond], radius, voxel, lower, shape)
-    solid = voxelise(x[phase == Phase.SOLID], radius, voxel, lower, shape)
+    condensed = voxelise(x[cond], radius, voxel, lower, shape, cube)
+    solid = voxelise(x[phase == Phase.SOLID], radius, voxel, lower, shape, cube)
     close = int(round(closing_spacings * voxels_per_spacing))
     closed = ndimage.binary_closing(condensed, structure=_ball(close, dim)) if close > 0 else condensed
     closed = closed | condensed
@@ -176,7 +184,9 @@ def pore_structure(x: np.ndarray, phase: np.ndarray, spacing: float, voxels_per_
                    closing_spacings: float = 2.0) -> PoreStructure:
     """Porosity and pore-size distribution of the particle structure (see the module docstring)."""
     dim = np.asarray(x).shape[1]
-    img = structure_images(x, phase, spacing, voxels_per_spacing, closing_spacings)
+    # the solids as their particles' cells: in 3-D balls of their volume would leave 1/8 of a
+    # solid lattice as false pores
+    img = structure_images(x, phase, spacing, voxels_per_spacing, closing_spacings, cells=True)
     if img is None:
         return PoreStructure(float("nan"), float("nan"), np.zeros(0), np.zeros(0), 0.0, spacing / voxels_per_spacing)
     voxel, envelope = img.voxel, img.envelope

@@ -106,26 +106,58 @@ def read_snapshots(path: Path, needs=()) -> list[tuple[float, dict]]:
     return out
 
 
+def _views(x: np.ndarray, phase: np.ndarray, spacing: float):
+    """What a snapshot panel draws of particles ``x`` (N, dim): in 2-D the particles; in 3-D
+    (label, positions, phases) of the central cut (the layer ``0 <= z < l0``) and of the surface
+    seen from +z (the upper half, drawn from the bottom up so that the nearest particle is on
+    top)."""
+    if x.shape[1] == 2:
+        return [("", x, phase)]
+    cut = (x[:, 2] >= 0.0) & (x[:, 2] < spacing)
+    order = np.argsort(x[:, 2], kind="stable")
+    order = order[x[order, 2] >= 0.0]
+    return [("cut", x[cut, :2], phase[cut]), ("surface", x[order, :2], phase[order])]
+
+
 def suspension_snapshots_figure(runs: dict, path: Path, times=PAPER_TIMES_S) -> None:
-    """Rows of snapshots like the paper's Figures 2 and 3: one row per run, columns at ``times`` [s]
-    (the nearest snapshot is drawn, its time in the title); solids red, liquid blue.
+    """Rows of snapshots like the paper's Figures 2 and 3: one row per run (two for a 3-D run:
+    its central cut and its surface seen from +z), columns at ``times`` [s] (the nearest snapshot
+    is drawn, its time in the title; a run that ends before the last of ``times`` has them
+    scaled to its end, so that the columns keep their share of the run); solids red, liquid blue.
 
     ``runs[label] = path of snapshots.h5``."""
-    fig, axes = plt.subplots(len(runs), len(times), figsize=(2.6 * len(times), 2.7 * len(runs) + 0.3), squeeze=False,
-                             layout="constrained")
-    for row, (label, snap_path) in enumerate(runs.items()):
+    from scipy.spatial import cKDTree
+
+    loaded = {}
+    for label, snap_path in runs.items():
         snaps = read_snapshots(Path(snap_path), needs=("x", "phase"))
+        x0 = snaps[0][1]["x"]
+        # the particle spacing: the median distance to the nearest neighbour at the start
+        spacing = float(np.median(cKDTree(x0).query(x0, k=2)[0][:, 1])) if len(x0) > 1 else 0.0
+        loaded[label] = (snaps, spacing)
+    rows = [(label, view) for label, (snaps, spacing) in loaded.items()
+            for view in range(len(_views(snaps[0][1]["x"], snaps[0][1]["phase"], spacing)))]
+    fig, axes = plt.subplots(len(rows), len(times), figsize=(2.6 * len(times), 2.7 * len(rows) + 0.3), squeeze=False,
+                             layout="constrained")
+    for row, (label, view) in enumerate(rows):
+        snaps, spacing = loaded[label]
         ts = np.array([t for t, _ in snaps])
+        scale = ts[-1] / max(times) if 0 < ts[-1] < max(times) else 1.0
         x0 = snaps[0][1]["x"]
         lim = 1.1 * np.max(np.abs(x0)) * 1e3
         for col, t in enumerate(times):
             ax = axes[row, col]
-            k = int(np.argmin(np.abs(ts - t)))
+            k = int(np.argmin(np.abs(ts - scale * t)))
             f = snaps[k][1]
-            ph = f["phase"]
-            for phase, colour in ((0, "tab:blue"), (1, "tab:red")):
-                sel = ph == phase
-                ax.scatter(1e3 * f["x"][sel, 0], 1e3 * f["x"][sel, 1], s=3.0, c=colour, linewidths=0)
+            name, x, ph = _views(f["x"], f["phase"], spacing)[view]
+            if name == "surface":  # one scatter in depth order, each particle its colour
+                keep = (ph == 0) | (ph == 1)
+                ax.scatter(1e3 * x[keep, 0], 1e3 * x[keep, 1], s=4.0, linewidths=0,
+                           c=np.where(ph[keep] == 1, "tab:red", "tab:blue"))
+            else:
+                for phase, colour in ((0, "tab:blue"), (1, "tab:red")):
+                    sel = ph == phase
+                    ax.scatter(1e3 * x[sel, 0], 1e3 * x[sel, 1], s=3.0, c=colour, linewidths=0)
             ax.set_xlim(-lim, lim)
             ax.set_ylim(-lim, lim)
             ax.set_aspect("equal")
@@ -133,7 +165,7 @@ def suspension_snapshots_figure(runs: dict, path: Path, times=PAPER_TIMES_S) -> 
             ax.set_yticks([])
             ax.set_title(f"{1e3 * ts[k]:.0f} ms", fontsize=9)
             if col == 0:
-                ax.set_ylabel(label, fontsize=9)
+                ax.set_ylabel(f"{label} ({name})" if name else label, fontsize=9)
                 bar = _scale_bar(lim)
                 ax.plot([-0.9 * lim, -0.9 * lim + bar], [-0.9 * lim] * 2, color="k", lw=2)
                 ax.text(-0.9 * lim + 0.5 * bar, -0.85 * lim, f"{bar:g} mm", ha="center", va="bottom", fontsize=7)

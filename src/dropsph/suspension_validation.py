@@ -29,10 +29,10 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from .config import overrides_of
+from .config import overrides_of, resolve
 from .ensemble import member_cases, prepare, run_ensembles, stage_rows
 from .run_folder import write_json
-from .scenarios import builtin_case, case_toml
+from .scenarios import builtin_case, case_toml, with_overrides
 from .scenarios.suspension import capillarity_summary
 from .statistics import describe, excludes_zero, welch
 
@@ -183,7 +183,10 @@ def validate_suspension(out: str | Path, members: int = 8, workers: int = 2, sch
 
 
 REGIME_CASES = ("suspension-large-strong", "suspension-large-weak")
-REGIME_COHESIONS = (1.0, 4.0, 16.0)  # s [m s^-2]: the capillary time falls as s^-1/2, the drying stays
+# (pair strength s [m s^-2], scaled drying [spacings per second]): the paper's pair force at the
+# paper's drying rate, a half and a quarter of it; the drying time grows as 1/rate, the capillary
+# time stays, so their ratio falls 1 : 1/2 : 1/4 (each run dries for 2 s x 5 / rate)
+REGIMES = ((1.0, 5.0), (1.0, 2.5), (1.0, 1.25))
 
 
 def regime_claims(strong: dict, weak: dict, label: str) -> list[dict]:
@@ -196,47 +199,68 @@ def regime_claims(strong: dict, weak: dict, label: str) -> list[dict]:
                   "mean_pore_size_m", ">")]
 
 
+def regime_cases(case: str, regime: tuple[float, float], overrides: dict):
+    """The overrides (dotted keys) of ``case`` (with ``overrides``) in ``regime`` = (pair strength
+    s [m s^-2], drying rate [spacings per second]): ``flow.cohesion_m_s2`` and
+    ``drying.layers_per_s`` set, and the run's end and output interval stretched by the case's
+    rate over the regime's, so that every regime dries the same amount of liquid through the same
+    number of output rows."""
+    s, layers = regime
+    base = with_overrides(resolve(case), overrides)
+    stretch = base.drying.layers_per_s / float(layers)
+    sets = {**overrides, "flow.cohesion_m_s2": float(s), "drying.layers_per_s": float(layers)}
+    if stretch != 1.0:
+        sets["run.t_end_s"] = base.run.t_end_s * stretch
+        sets["run.output_interval_s"] = base.run.output_interval_s * stretch
+    return sets
+
+
 def validate_regime(out: str | Path, members: int = 8, workers: int = 2, scheduler: str | None = None, overrides=(),
-                    cohesions=REGIME_COHESIONS, reuse: str | Path | None = None, log=print) -> dict:
+                    regimes=REGIMES, reuse: str | Path | None = None, log=print) -> dict:
     """The strong/weak comparison of the large solids at several ratios of the capillary time to
-    the drying time: the pair strength ``flow.cohesion_m_s2`` = each of ``cohesions`` (all the
-    phase factors scale with it, so the wetting stays and the surface tension, and the inverse
-    square of the capillary time, grow with it) at the paper's drying rate, each case an ensemble
-    as in :func:`validate_suspension`.  Writes ``validation.json`` into ``out``: per regime the
-    ratio (``capillary_over_drying_time`` and water's, of the case) and the three
-    claims with their intervals; ``checks`` holds only the robustness of every member (the claims
-    are what the study reports, held or not), ``passed`` whether they all finished.  ``reuse``: a
-    :func:`validate_suspension` folder whose members of a case are taken where its case (and so
-    every member) is the same: its finished members are not run again and its files are left as
-    they are (this study's ensemble files are written in ``out``)."""
+    the drying time.  Each regime is (pair strength ``flow.cohesion_m_s2``, drying rate
+    ``drying.layers_per_s``) (:func:`regime_cases`): a slower drying at the paper's pair force
+    lowers the ratio as 1/rate; a larger strength (all the phase factors scale with it, so the
+    wetting stays and the surface tension grows with it) lowers it as s^-1/2.  Each case is an
+    ensemble as in :func:`validate_suspension`.  Writes ``validation.json`` into ``out``: per regime
+    the strength, the rate, the run's end, the ratio (``capillary_over_drying_time`` and water's,
+    of the case) and the three claims with their intervals; ``checks`` holds only the robustness
+    of every member (the claims are what the study reports, held or not), ``passed`` whether they
+    all finished.  ``reuse``: a :func:`validate_suspension` folder whose members of a case are
+    taken where its case (and so every member) is the same: its finished members are not run
+    again and its files are left as they are (this study's ensemble files are written in ``out``)."""
     flat = overrides_of([f"random.jitter_spacings={JITTER_SPACINGS!r}", *overrides])
-    specs = {(s, c): (c, {**flat, "flow.cohesion_m_s2": float(s)}) for s in cohesions for c in REGIME_CASES}
+    regimes = [(float(s), float(layers)) for s, layers in regimes]
+    specs = {(r, c): (c, regime_cases(c, r, flat)) for r in regimes for c in REGIME_CASES}
     built = {key: member_cases(base, members, sets) for key, (base, sets) in specs.items()}  # all valid first
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "validation.json").unlink(missing_ok=True)
     plans = {}
-    for (s, c), (case, cases) in built.items():
-        folder, runs = prepare(case, cases, out / f"cohesion-{s:g}" / c)
+    for ((s, layers), c), (case, cases) in built.items():
+        folder, runs = prepare(case, cases, out / f"s-{s:g}_layers-{layers:g}" / c)
         other = Path(reuse) / c if reuse is not None else None
         if other is not None and (other / "case.toml").is_file() and (other / "case.toml").read_text() == case_toml(case):
             # the same members: run (or skip) them in the suspension validation's folders; the
             # ensemble's own files stay here
             runs = [(m, other / "members" / Path(f).name) for m, f in runs]
-        plans[(s, c)] = (case, folder, runs)
+        plans[((s, layers), c)] = (case, folder, runs)
     ensembles, _ = run_ensembles(plans, [], scheduler, workers, log)
-    regimes, robustness = [], []
-    for s in cohesions:
-        strong, weak = (ensembles[(s, c)] for c in REGIME_CASES)
-        numbers = capillarity_summary(plans[(s, REGIME_CASES[0])][0])  # the case's, whether or not its members finish
+    results, robustness = [], []
+    for r in regimes:
+        s, layers = r
+        strong, weak = (ensembles[(r, c)] for c in REGIME_CASES)
+        case = plans[(r, REGIME_CASES[0])][0]
+        numbers = capillarity_summary(case)  # the case's, whether or not its members finish
         ratio, water = numbers["capillary_over_drying_time"], numbers["water_capillary_over_drying_time"]
-        label = f"capillary/drying time {ratio:.3g} (s = {s:g} m/s^2)"
-        regimes.append({"cohesion_m_s2": float(s), "capillary_over_drying_time": ratio,
-                        "water_capillary_over_drying_time": water, "claims": regime_claims(strong, weak, label)})
+        label = f"capillary/drying time {ratio:.3g} ({layers:g} layers/s, s = {s:g} m/s^2)"
+        results.append({"cohesion_m_s2": s, "layers_per_s": layers, "t_end_s": case.run.t_end_s,
+                        "capillary_over_drying_time": ratio, "water_capillary_over_drying_time": water,
+                        "claims": regime_claims(strong, weak, label)})
         for c in REGIME_CASES:
-            robustness.append(ensemble_robustness(f"{c} at s = {s:g} m/s^2", ensembles[(s, c)],
-                                                  plans[(s, c)][0].run.t_end_s))
-    record = {"regimes": regimes, "checks": robustness, "passed": all(c["passed"] for c in robustness),
+            robustness.append(ensemble_robustness(f"{c} at {layers:g} layers/s, s = {s:g} m/s^2", ensembles[(r, c)],
+                                                  plans[(r, c)][0].run.t_end_s))
+    record = {"regimes": results, "checks": robustness, "passed": all(c["passed"] for c in robustness),
               "members": members, "jitter_spacings": flat["random.jitter_spacings"]}
     write_json(out / "validation.json", record)
     return record

@@ -210,7 +210,11 @@ def run_sweep(path: str | Path, out: str | Path | None = None, scheduler: str | 
     if workers < 1:
         raise CaseError(f"--workers: must be >= 1, got {workers}")
     runs = resolve_cases(spec, folder)
-    out = sweep_folder(path, out)
+    from .runner import check_writable
+
+    out = check_writable(sweep_folder(path, out), "sweep folder")
+    if out.exists() and not out.is_dir():
+        raise CaseError(f"--out {out}: is a file, not a sweep folder")
     (out / "runs").mkdir(parents=True, exist_ok=True)
     (out / "sweep.toml").write_text(Path(path).read_text())
     results = run_cases([(case, out / "runs" / f"{i:03d}") for i, (_, case) in enumerate(runs)], scheduler, workers, log)

@@ -141,12 +141,42 @@ class PressureSolver:
     """
 
     def __init__(self, tol: float = 1e-8, maxiter: int = 1000, method: str = "auto", direct_limit: int = 30000,
-                 direct_nonzeros: int = 400_000, drop: float = 0.005):
-        if method not in ("auto", "direct", "amg"):
-            raise ValueError(f"PPE solver method must be 'auto', 'direct' or 'amg', got {method!r}")
+                 direct_nonzeros: int = 400_000, drop: float = 0.005, matrix_free: tuple[int, int] = (1500, 20000)):
+        if method not in ("auto", "direct", "amg", "matrix-free"):
+            raise ValueError(f"PPE solver method must be 'auto', 'direct', 'amg' or 'matrix-free', got {method!r}")
         self.tol, self.maxiter, self.method, self.direct_limit = tol, maxiter, method, direct_limit
-        self.direct_nonzeros, self.drop = direct_nonzeros, drop
+        self.direct_nonzeros, self.drop, self.matrix_free = direct_nonzeros, drop, matrix_free
         self.iterations, self.residual, self.used = 0, 0.0, ""
+
+    def uses_matrix_free(self, n: int, dim: int, symmetric: bool = True) -> bool:
+        """Whether the exact PPE of ``n`` unknowns in ``dim`` dimensions is solved without its
+        matrix (:meth:`solve_operator`): ``"matrix-free"``, or ``"auto"`` for a symmetric 3-D
+        system of ``matrix_free[0]`` to ``matrix_free[1]`` unknowns, where assembling the
+        operator (about 430 non-zeros per row) costs more than Jacobi-preconditioned CG on it
+        (benchmarks/scaling.py)."""
+        if self.method != "auto":
+            return self.method == "matrix-free" and symmetric
+        lo, hi = self.matrix_free
+        return symmetric and dim == 3 and lo <= n <= hi
+
+    def solve_operator(self, op: "ExactOperator", b: np.ndarray, x0: np.ndarray | None = None) -> np.ndarray | None:
+        """``A x = b`` for the symmetric exact PPE given as its product (``op``): conjugate
+        gradients preconditioned by ``A``'s diagonal, warm started, to the relative residual
+        ``tol``; None if it does not get there (the caller assembles the matrix)."""
+        nb = np.linalg.norm(b)
+        A = spla.LinearOperator(op.shape, matvec=op.matvec, dtype=float)
+        d = op.diagonal()
+        if not np.all(d > 0):
+            return None
+        M = spla.LinearOperator(op.shape, matvec=lambda r: r / d, dtype=float)
+        res: list[float] = []
+        x, _ = pyamg.krylov.cg(A, b, x0=None if x0 is None else np.asarray(x0, float).copy(), tol=self.tol,
+                               maxiter=self.maxiter, M=M, residuals=res)
+        residual = float(np.linalg.norm(b - op.matvec(x)) / nb) if nb > 0 else 0.0
+        if not np.isfinite(residual) or residual > 1.01 * self.tol:
+            return None
+        self.iterations, self.residual, self.used = len(res) - 1, residual, "matrix-free"
+        return x
 
     def uses_direct(self, A: sp.spmatrix, symmetric: bool = True) -> bool:
         """Whether :meth:`solve` takes the sparse LU for ``A``."""
@@ -189,9 +219,18 @@ class PressureSolver:
 
     def _iterate(self, A, b, x0, symmetric: bool, M: sp.csr_matrix) -> np.ndarray:
         smoother = ("gauss_seidel", {"sweep": "symmetric", "iterations": 2})
-        ml = pyamg.smoothed_aggregation_solver(M, symmetry="symmetric" if symmetric else "nonsymmetric", max_coarse=50,
-                                               strength=("symmetric", {"theta": 0.0}), presmoother=smoother,
-                                               postsmoother=smoother)
+        # pyamg scales the prolongation smoother by a spectral radius estimated from a random
+        # start vector of numpy's global generator: seeded here (and the caller's state put back)
+        # so that one matrix always gives one hierarchy and a run is repeatable (and resumes bit
+        # for bit); before, two runs of a case on this path differed after the second step
+        state = np.random.get_state()
+        np.random.seed(0)
+        try:
+            ml = pyamg.smoothed_aggregation_solver(M, symmetry="symmetric" if symmetric else "nonsymmetric",
+                                                   max_coarse=50, strength=("symmetric", {"theta": 0.0}),
+                                                   presmoother=smoother, postsmoother=smoother)
+        finally:
+            np.random.set_state(state)
         res: list[float] = []
         x0 = None if x0 is None else np.asarray(x0, float).copy()
         # pyamg reports an indefinite preconditioner as a warning that it forces on; recorded
@@ -362,6 +401,86 @@ def exact_projection_operator(vol, m, rho, pairs: PairList, free: np.ndarray, re
     A = sp.csr_matrix((vals, cols, row_ptr), shape=(n, n))
     A.sort_indices()
     return A
+
+
+@njit(cache=True, parallel=True)
+def _exact_apply(q, vol, m, irho2, indptr, j, sign, mirrored, grad, g, out):
+    """``out = V D (G q)`` for 2-D or 3-D pairs; ``g`` (N, dim) the work array of ``G q``.
+    Scalar accumulators, and mirror signs only where a pair list has mirror ghosts (the pass is
+    bound by reading the pair arrays)."""
+    n = indptr.size - 1
+    three = grad.shape[1] == 3
+    for l in prange(n):  # G q: eq 19's gradient (-grad q / rho), as pressure_acceleration
+        ql = q[l] * irho2[l]
+        s0 = 0.0
+        s1 = 0.0
+        s2 = 0.0
+        for k in range(indptr[l], indptr[l + 1]):
+            jj = j[k]
+            c = -m[jj] * (ql + q[jj] * irho2[jj])
+            s0 += c * grad[k, 0]
+            s1 += c * grad[k, 1]
+            if three:
+                s2 += c * grad[k, 2]
+        g[l, 0] = s0
+        g[l, 1] = s1
+        if three:
+            g[l, 2] = s2
+    for i in prange(n):  # V D (G q): the divergence, as divergence()
+        g0 = g[i, 0]
+        g1 = g[i, 1]
+        g2 = g[i, 2] if three else 0.0
+        acc = 0.0
+        for k in range(indptr[i], indptr[i + 1]):
+            l = j[k]
+            if mirrored:
+                t = (g[l, 0] * sign[k, 0] - g0) * grad[k, 0] + (g[l, 1] * sign[k, 1] - g1) * grad[k, 1]
+                if three:
+                    t += (g[l, 2] * sign[k, 2] - g2) * grad[k, 2]
+            else:
+                t = (g[l, 0] - g0) * grad[k, 0] + (g[l, 1] - g1) * grad[k, 1]
+                if three:
+                    t += (g[l, 2] - g2) * grad[k, 2]
+            acc += vol[l] * t
+        out[i] = vol[i] * acc
+
+
+class ExactOperator:
+    """The symmetric exact PPE ``A = V D G`` of :func:`exact_projection_matrix` as a product
+    ``A q`` of two passes over the pairs (eq 19's gradient, then the divergence) instead of its
+    matrix: free-surface rows are the identity and their columns drop out (``q = 0`` there).
+    Equal to the assembled matrix's product to round-off (tests)."""
+
+    def __init__(self, vol, m, rho, pairs: PairList, free: np.ndarray):
+        self.vol, self.m = np.asarray(vol, float), np.asarray(m, float)
+        self.irho2 = 1.0 / np.asarray(rho, float) ** 2
+        self.pairs, self.free = pairs, np.asarray(free, bool)
+        self.grad = np.ascontiguousarray(pairs.gradients())
+        self.sign = np.ascontiguousarray(pairs.sign, float)
+        self.mirrored = bool(np.any(self.sign != 1.0))
+        self.shape = (pairs.n, pairs.n)
+        self._g = np.empty((pairs.n, pairs.dim))
+
+    def matvec(self, x) -> np.ndarray:
+        x = np.asarray(x, float).reshape(-1)
+        q = np.where(self.free, 0.0, x)
+        out = np.empty(self.shape[0])
+        _exact_apply(q, self.vol, self.m, self.irho2, self.pairs.indptr, self.pairs.j, self.sign, self.mirrored, self.grad,
+                     self._g, out)
+        return np.where(self.free, x, out)
+
+    def diagonal(self) -> np.ndarray:
+        """``A_ii`` from each particle's own pairs, ``V_i/rho_i^2 (m_i sum_j V_j |g_ij|^2 +
+        (sum_j V_j g_ij) . (sum_j m_j g_ij))`` with ``g_ij = grad_i W_ij`` (exact without mirror
+        ghosts; a preconditioner in any case); 1 on free-surface rows."""
+        pairs, g = self.pairs, self.grad
+        i = np.repeat(np.arange(pairs.n), np.diff(pairs.indptr))
+        vj, mj = self.vol[pairs.j], self.m[pairs.j]
+        s1 = np.bincount(i, weights=vj * np.einsum("ka,ka->k", g, g), minlength=pairs.n)
+        gv = np.stack([np.bincount(i, weights=vj * g[:, a], minlength=pairs.n) for a in range(pairs.dim)], axis=1)
+        gm = np.stack([np.bincount(i, weights=mj * g[:, a], minlength=pairs.n) for a in range(pairs.dim)], axis=1)
+        d = self.vol * self.irho2 * (self.m * s1 + np.einsum("na,na->n", gv, gm))
+        return np.where(self.free, 1.0, d)
 
 
 def exact_projection_matrix(vol, m, rho, pairs: PairList, free: np.ndarray, renormal=None):

@@ -58,32 +58,34 @@ MORPHOLOGY_KEYS = ("liquid_mass_fraction", "porosity", "mean_pore_size_m", "soli
 
 
 def solid_centres(radius_spacings: float, solid_diameter_spacings: float, solid_pitch_spacings: float,
-                  placement: str = "lattice", rng: np.random.Generator | None = None) -> np.ndarray:
-    """Centres of the solid discs [spacings], every disc at least two spacings inside the surface.
+                  placement: str = "lattice", rng: np.random.Generator | None = None, dim: int = 2) -> np.ndarray:
+    """Centres (n, ``dim``) of the solid discs (2-D) or balls (3-D) [spacings], every solid at
+    least two spacings inside the surface.
 
-    ``"lattice"``: the nodes of a square lattice of ``solid_pitch_spacings`` through the centre.
-    ``"random"``: as many centres, drawn by random sequential addition (a random order of the
-    candidate nodes, each kept if it is at least one diameter plus one spacing from every kept
+    ``"lattice"``: the nodes of a square (cubic) lattice of ``solid_pitch_spacings`` through the
+    centre.  ``"random"``: as many centres, drawn by random sequential addition (a random order of
+    the candidate nodes, each kept if it is at least one diameter plus one spacing from every kept
     one) among the particle-lattice nodes (or cell centres, for an even diameter) that the
-    lattice rule allows; every disc then has the same particles as on the lattice, so the solid
-    fraction and the disc size are those of the lattice exactly.  ``ValueError`` when the
+    lattice rule allows; every solid then has the same particles as on the lattice, so the solid
+    fraction and the solid size are those of the lattice exactly.  ``ValueError`` when the
     packing cannot hold them (solid fraction too high for a random packing)."""
     r_solid = 0.5 * solid_diameter_spacings
     limit = radius_spacings - 2.0 - r_solid
     n = int(radius_spacings // solid_pitch_spacings) + 1
     grid = np.arange(-n, n + 1) * solid_pitch_spacings
-    lattice = np.array([(a, b) for a in grid for b in grid if np.hypot(a, b) < limit]).reshape(-1, 2)
+    nodes = np.stack(np.meshgrid(*([grid] * dim), indexing="ij"), axis=-1).reshape(-1, dim)
+    lattice = nodes[np.linalg.norm(nodes, axis=1) < limit]
     if placement == "lattice":
         return lattice
     if rng is None:
         raise ValueError("random.solid_placement: a random placement needs a seeded generator")
     m = int(np.ceil(radius_spacings)) + 1
-    nodes = np.arange(-m, m + 1, dtype=float)
-    cand = np.stack(np.meshgrid(nodes, nodes, indexing="ij"), axis=-1).reshape(-1, 2)
-    cand = cand[np.hypot(cand[:, 0], cand[:, 1]) < limit]
+    axis = np.arange(-m, m + 1, dtype=float)
+    cand = np.stack(np.meshgrid(*([axis] * dim), indexing="ij"), axis=-1).reshape(-1, dim)
+    cand = cand[np.linalg.norm(cand, axis=1) < limit]
     gap2 = (solid_diameter_spacings + 1.0) ** 2
     for _ in range(20):  # a few fresh orders before giving up
-        kept = np.empty((len(lattice), 2))
+        kept = np.empty((len(lattice), dim))
         k = 0
         for c in cand[rng.permutation(len(cand))]:
             if k == len(lattice):
@@ -93,26 +95,30 @@ def solid_centres(radius_spacings: float, solid_diameter_spacings: float, solid_
                 k += 1
         if k == len(lattice):
             return kept
-    raise ValueError(f"random.solid_placement: {len(lattice)} solid discs of {solid_diameter_spacings:g} spacings do not "
+    what = "discs" if dim == 2 else "balls"
+    raise ValueError(f"random.solid_placement: {len(lattice)} solid {what} of {solid_diameter_spacings:g} spacings do not "
                      f"fit a random packing in a droplet of {radius_spacings:g} spacings; use a larger "
                      f"geometry.solid_pitch_spacings or the lattice")
 
 
 def suspension_particles(radius_spacings: float = 20.0, spacing: float = 0.25e-3, solid_diameter_spacings: float = 4.0,
                          solid_pitch_spacings: float = 7.0, density: float = 998.0, solids: bool = True,
-                         placement: str = "lattice", jitter_spacings: float = 0.0, seed: int | None = None) -> Particles:
-    """Liquid disc of ``radius_spacings`` with solid discs (rigid bodies, ``body`` index) at the
-    centres of :func:`solid_centres` (``placement``); ``solids=False``: the liquid disc alone.
-    ``jitter_spacings`` > 0 moves each liquid particle, and each solid disc as a whole, by a
-    uniform random displacement within +-that in each axis.  ``seed`` seeds numpy's PCG64 for
-    the random placement and the jitter (the placement draws first)."""
-    x = ball(radius_spacings * spacing, spacing, 2)
+                         placement: str = "lattice", jitter_spacings: float = 0.0, seed: int | None = None,
+                         dim: int = 2) -> Particles:
+    """Liquid disc (``dim`` 2) or sphere (``dim`` 3) of ``radius_spacings`` on the square (cubic)
+    lattice with solid discs (balls), each a rigid body (``body`` index), at the centres of
+    :func:`solid_centres` (``placement``); ``solids=False``: the liquid alone.
+    ``jitter_spacings`` > 0 moves each liquid particle, and each solid as a whole, by a uniform
+    random displacement within +-that in each axis.  ``seed`` seeds numpy's PCG64 for the random
+    placement and the jitter (the placement draws first)."""
+    x = ball(radius_spacings * spacing, spacing, dim)
     body = np.full(len(x), -1, dtype=np.int64)
     rng = np.random.default_rng(seed) if seed is not None else None
     r_solid = 0.5 * solid_diameter_spacings * spacing
-    centres = (solid_centres(radius_spacings, solid_diameter_spacings, solid_pitch_spacings, placement, rng) * spacing
-               if solids else np.zeros((0, 2)))
-    # odd diameters centre the disc on a particle, even ones between four particles
+    centres = (solid_centres(radius_spacings, solid_diameter_spacings, solid_pitch_spacings, placement, rng, dim) * spacing
+               if solids else np.zeros((0, dim)))
+    # the particles sit at cell centres (k + 1/2) l0: even diameters centre the solid on a particle,
+    # odd ones on a lattice node between 2^dim particles
     shift = 0.0 if int(round(solid_diameter_spacings)) % 2 else 0.5 * spacing
     b = 0
     for c in centres:
@@ -125,8 +131,8 @@ def suspension_particles(radius_spacings: float = 20.0, spacing: float = 0.25e-3
             raise ValueError("random.jitter_spacings: a jitter needs a seeded generator")
         step = jitter_spacings * spacing
         liquid = body < 0
-        x[liquid] += rng.uniform(-step, step, (int(liquid.sum()), 2))
-        shifts = rng.uniform(-step, step, (b, 2))
+        x[liquid] += rng.uniform(-step, step, (int(liquid.sum()), dim))
+        shifts = rng.uniform(-step, step, (b, dim))
         x[~liquid] += shifts[body[~liquid]]
     phase = np.where(body >= 0, Phase.SOLID, Phase.LIQUID).astype(np.int8)
     return Particles.from_arrays(x, phase, spacing, 300.0, density, body=body)
@@ -137,15 +143,16 @@ def suspension_droplet(radius_spacings: float = 20.0, spacing: float = 0.25e-3, 
                        solid_solid: float = 1.0, liquid_liquid: float = 1.0, density: float = 998.0,
                        viscosity: float = 1e-3, layers_per_s: float = 5.0, shifting: float = 0.0,
                        relax: float = 0.0, cutoff_spacings: float = 3.1, solids: bool = True, placement: str = "lattice",
-                       jitter_spacings: float = 0.0, seed: int | None = None) -> FlowSolver:
-    """A ready-to-run :class:`~dropsph.isph.FlowSolver` of a 2-D suspension droplet.
+                       jitter_spacings: float = 0.0, seed: int | None = None, dim: int = 2) -> FlowSolver:
+    """A ready-to-run :class:`~dropsph.isph.FlowSolver` of a suspension droplet (``dim`` 2: disc,
+    3: sphere).
 
     Lengths in spacings except ``spacing`` [m]; ``cohesion`` is ``s`` [m s^-2]; ``liquid_solid``,
     ``solid_solid``, ``liquid_liquid`` its phase-pair factors; ``density`` kg m^-3, ``viscosity``
     Pa s; ``layers_per_s`` the drying-rate scaling (0: no drying); ``solids``, ``placement``,
-    ``jitter_spacings`` and ``seed`` as in :func:`suspension_particles`."""
+    ``jitter_spacings``, ``seed`` and ``dim`` as in :func:`suspension_particles`."""
     p = suspension_particles(radius_spacings, spacing, solid_diameter_spacings, solid_pitch_spacings, density, solids=solids,
-                             placement=placement, jitter_spacings=jitter_spacings, seed=seed)
+                             placement=placement, jitter_spacings=jitter_spacings, seed=seed, dim=dim)
     evaporation = (ScaledEvaporation(flux=scaled_flux(spacing, density, layers=layers_per_s), cutoff_spacings=cutoff_spacings)
                    if layers_per_s > 0 else None)
     models = FlowModels(density=density, viscosity=viscosity, shifting=shifting, relax=relax,
@@ -164,7 +171,7 @@ def build_suspension(case: Case) -> FlowSolver:
         solid_solid=f.solid_solid, liquid_liquid=f.liquid_liquid, density=f.density_kg_m3, viscosity=f.viscosity_Pa_s,
         layers_per_s=case.drying.layers_per_s, shifting=f.shifting, relax=f.relax,
         cutoff_spacings=case.numerics.cutoff_spacings, solids=g.solids, placement=r.solid_placement,
-        jitter_spacings=r.jitter_spacings, seed=r.seed)
+        jitter_spacings=r.jitter_spacings, seed=r.seed, dim=g.dim)
 
 
 def outline_areas(solver: FlowSolver) -> np.ndarray:
@@ -188,7 +195,8 @@ def capillarity_summary(case: Case) -> dict:
 
     g, f = case.geometry, case.flow
     velocity = case.drying.layers_per_s * g.spacing_m
-    sigma = flat_surface_tension(f.cohesion_m_s2 * f.liquid_liquid, g.spacing_m, case.numerics.cutoff_spacings, f.density_kg_m3)
+    sigma = flat_surface_tension(f.cohesion_m_s2 * f.liquid_liquid, g.spacing_m, case.numerics.cutoff_spacings, f.density_kg_m3,
+                                 dim=g.dim)
     water = water_surface_tension(case.initial.temperature_K)
     out = {"surface_tension_N_m": sigma, "water_surface_tension_N_m": water, "drying_velocity_m_s": velocity}
     for prefix, value in (("", sigma), ("water_", water)):
@@ -237,9 +245,10 @@ class SuspensionJob(CaseJob):
         else:
             rate = (evaporated - self.last[1]) / (s.t - self.last[0])
         self.last = (s.t, evaporated)
-        cond_area = float(np.sum(s.flow_mass[cond] / p.rho[cond]))
-        r_eq = np.sqrt(cond_area / np.pi)
-        reference_rate = self.flux * 2.0 * np.pi * r_eq
+        dim = p.x.shape[1]
+        r_eq = equivalent_radius(float(np.sum(s.flow_mass[cond] / p.rho[cond])), dim)
+        # the rate of a pure liquid disc (sphere) of the condensed volume
+        reference_rate = self.flux * 2.0 * np.pi * r_eq if dim == 2 else self.flux * 4.0 * np.pi * r_eq**2
         sizes = self.sizes = solid_clusters(p.x, p.body, p.phase, p.spacing, mo.contact_spacings)
         pores = self.pores = pore_structure(p.x, p.phase, p.spacing, mo.voxels_per_spacing, mo.closing_spacings)
         T = float(self.case.initial.temperature_K)
@@ -315,14 +324,17 @@ class SuspensionJob(CaseJob):
 class Suspension(Scenario):
     kind = "suspension"
     description = "2-D droplet of liquid and rigid solids with moving particles (paper Figures 2-3)"
-    reads = {"geometry": {"kind", "radius_m", "spacing_m", "solid_diameter_spacings", "solid_pitch_spacings", "solids"},
+    reads = {"geometry": {"kind", "radius_m", "spacing_m", "solid_diameter_spacings", "solid_pitch_spacings", "solids",
+                          "dim"},
              "flow": ALL, "drying": ALL, "morphology": ALL, "random": ALL, "numerics": ALL}
     summary_keys = MORPHOLOGY_KEYS + ("wall_s",)
     products = ("snapshots.png",)
     resolution_key = "geometry.spacing_m"
 
     def particles(self, case):
-        return np.pi * (case.geometry.radius_m / case.geometry.spacing_m) ** 2, 2
+        g = case.geometry
+        n = g.radius_m / g.spacing_m
+        return (np.pi * n**2 if g.dim == 2 else 4.0 / 3.0 * np.pi * n**3), g.dim
 
     def check(self, case):
         super().check(case)
@@ -332,7 +344,7 @@ class Suspension(Scenario):
             raise ValueError("geometry.solid_pitch_spacings: must be at least geometry.solid_diameter_spacings")
         if g.solids and case.random.solid_placement == "random":  # the packing fits (a few ms)
             solid_centres(g.radius_m / g.spacing_m, g.solid_diameter_spacings, g.solid_pitch_spacings, "random",
-                          np.random.default_rng(case.random.seed))
+                          np.random.default_rng(case.random.seed), g.dim)
 
     def random_inputs(self, case):
         r = case.random
