@@ -8,8 +8,10 @@ liquid ball instead, started with a random velocity field so that its pressure s
 right-hand side (the table's earlier 3-D rows).  Each size runs in a fresh interpreter (its own peak
 memory) for ``--warm`` steps that are not timed (compilation) and ``--steps`` that are (each with its
 ``stable_dt``); one JSON line per size: ``particles``, ``bodies``, ``s_per_step``,
+``dt_s`` (the median step), ``wall_s_per_simulated_s`` (seconds per step over it),
 ``us_per_particle_step`` by phase (``neighbours``: the pair lists (Verlet list); ``forces``: viscosity, body
-force and pair forces; ``ppe_assembly``: the exact operator ``V D G``; ``ppe_solve``; ``rigid``:
+force and pair forces; ``ppe_assembly``: the exact operator ``V D G``; ``ppe_solve`` (with the
+matrix-free solve, in 3-D, its products with the operator); ``rigid``:
 the rigid-body projection, motion and contacts; ``rest``: everything else), the solver's
 ``method`` (the path of :class:`~dropsph.physics.projection.PressureSolver` the solves took),
 its ``tol`` and ``iterations`` (median over the timed steps; 0 for the direct solve) and
@@ -93,13 +95,15 @@ def measure(dim: int, particles: int, steps: int, warm: int, ball_only: bool = F
     _timed(isph.FlowSolver, "accelerations", "forces", spent)
     _timed(isph, "exact_projection_operator", "ppe_assembly", spent)
     _timed(projection.PressureSolver, "solve", "ppe_solve", spent)
+    _timed(projection.PressureSolver, "solve_operator", "ppe_solve", spent)  # the matrix-free path (3-D)
     for name in ("rigid_velocities", "advance", "resolve_contacts"):
         _timed(rigid.RigidBodies, name, "rigid", spent)
-    iterations, used = [], set()
+    iterations, used, dts = [], set(), []
     total = 0.0
     for _ in range(steps):
         t0 = time.perf_counter()  # a step with its time-step limit (whose forces and search count)
-        solver.step(min(dt_max, solver.stable_dt()))
+        dts.append(min(dt_max, solver.stable_dt()))
+        solver.step(dts[-1])
         total += time.perf_counter() - t0
         iterations.append(solver.models.solver.iterations)
         used.add(solver.models.solver.used)
@@ -109,7 +113,8 @@ def measure(dim: int, particles: int, steps: int, warm: int, ball_only: bool = F
     out["rest"] = (total - sum(spent.values())) * scale
     return {"benchmark": "scaling", "dim": dim, "case": "liquid ball" if dim == 3 and ball_only else "suspension droplet",
             "particles": n, "bodies": 0 if solver.bodies is None else solver.bodies.count,
-            "steps": steps, "s_per_step": total / steps, "us_per_particle_step": out,
+            "steps": steps, "s_per_step": total / steps, "dt_s": statistics.median(dts),
+            "wall_s_per_simulated_s": total / steps / statistics.median(dts), "us_per_particle_step": out,
             "method": "+".join(sorted(used)), "tol": solver.models.tol, "iterations": statistics.median(iterations),
             "peak_rss_MB": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0}
 

@@ -396,25 +396,29 @@ def test_the_matrix_free_exact_operator_equals_the_matrix():
 
 def test_the_3d_droplet_projects_matrix_free_to_the_solver_tolerance(monkeypatch):
     """``auto`` takes the matrix-free CG for a 3-D droplet of a few thousand particles: the
-    divergence left is below the tolerance of the predictor's, as with the assembled matrix, and
-    a solve that cannot converge falls back to the matrix (the run goes on)."""
+    divergence left is below the tolerance of the predictor's; a rough (white-noise) predictor,
+    which needs more iterations than an assembly costs, and a solve that cannot converge fall
+    back to the assembled matrix's multigrid (the run goes on)."""
+    from dropsph.physics.projection import ExactOperator
     from dropsph.scenarios.suspension import suspension_droplet
 
-    s = suspension_droplet(8, L0, 2, 4, relax=0.0, layers_per_s=0.0, dim=3, solids=False)  # no rigid projection after
-    s.p.v = 1e-3 * np.random.default_rng(2).normal(size=s.p.v.shape)
-    assert s.models.solver.uses_matrix_free(s.p.n, 3) and not s.models.solver.uses_matrix_free(s.p.n, 2)
-    assert not s.models.solver.uses_matrix_free(s.p.n, 3, symmetric=False)
-    s.step(1e-4)
-    last = s.last
-    free = last["free"]
-    vol = s.flow_mass / s.p.rho
-    before = divergence(last["v_star"], vol, last["pairs"])[~free]
-    after = divergence(s.p.v, vol, last["pairs"])[~free]
-    assert s.models.solver.used == "matrix-free" and s.models.solver.iterations > 0
-    assert np.linalg.norm(after) < s.models.tol * 1.01 * np.linalg.norm(before)
-    # a preconditioner that is no use (a diagonal with a zero): the assembled matrix's solve takes over
-    from dropsph.physics.projection import ExactOperator
+    def projected(velocity):
+        s = suspension_droplet(8, L0, 2, 4, relax=0.0, layers_per_s=0.0, dim=3, solids=False)  # no rigid projection
+        s.p.v = velocity(s.p.x)
+        s.step(1e-4)
+        last, vol = s.last, s.flow_mass / s.p.rho
+        before = divergence(last["v_star"], vol, last["pairs"])[~last["free"]]
+        after = divergence(s.p.v, vol, last["pairs"])[~last["free"]]
+        assert np.linalg.norm(after) < s.models.tol * 1.01 * np.linalg.norm(before)
+        return s.models.solver
 
+    k = np.pi / (8 * L0)
+    smooth = projected(lambda x: 1e-3 * np.stack([np.sin(k * x[:, 1]), np.sin(k * x[:, 2]), np.cos(k * x[:, 0])], 1))
+    assert smooth.used == "matrix-free" and 0 < smooth.iterations <= 200
+    assert smooth.uses_matrix_free(2176, 3) and not smooth.uses_matrix_free(2176, 2)
+    assert not smooth.uses_matrix_free(2176, 3, symmetric=False) and not smooth.uses_matrix_free(100_000, 3)
+    rough = projected(lambda x: 1e-3 * np.random.default_rng(2).normal(size=x.shape))
+    assert rough.used.startswith("amg")
+    # a preconditioner that is no use (a diagonal with a zero)
     monkeypatch.setattr(ExactOperator, "diagonal", lambda self: np.zeros(self.shape[0]))
-    s.step(1e-4)
-    assert s.models.solver.used.startswith("amg")
+    assert projected(lambda x: 1e-3 * np.stack([np.sin(k * x[:, 1]), 0 * x[:, 0], 0 * x[:, 0]], 1)).used.startswith("amg")

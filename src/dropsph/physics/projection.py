@@ -121,6 +121,9 @@ def drop_weak_entries(A: sp.csr_matrix, drop: float) -> sp.csr_matrix:
     return sp.csr_matrix((A.data[keep], A.indices[keep], indptr), shape=A.shape)
 
 
+MATRIX_FREE_MAXITER = 200  # 46-79 on a 3-D droplet of 4,224 particles, growing as N^(1/3)
+
+
 class PressureSolver:
     """PPE solver, one pluggable object configured once.
 
@@ -136,8 +139,11 @@ class PressureSolver:
     particles (benchmarks/scaling.py).  The multigrid hierarchy is built on the matrix without
     its entries below ``drop`` of the diagonal (:func:`drop_weak_entries`); if that
     preconditioner is indefinite or the iteration stalls, the solve is repeated with the
-    hierarchy of the whole matrix.  ``iterations``, ``residual`` and the path ``used`` of the
-    last solve are kept.
+    hierarchy of the whole matrix.  ``"matrix-free"`` (and ``"auto"`` for symmetric 3-D systems
+    of ``matrix_free`` = (low, high) unknowns): :meth:`solve_operator`, CG on the operator's
+    product (:class:`ExactOperator`) without assembling it, Jacobi-preconditioned; the caller
+    decides with :meth:`uses_matrix_free` before assembling.  ``iterations``, ``residual`` and the
+    path ``used`` of the last solve are kept.
     """
 
     def __init__(self, tol: float = 1e-8, maxiter: int = 1000, method: str = "auto", direct_limit: int = 30000,
@@ -162,7 +168,9 @@ class PressureSolver:
     def solve_operator(self, op: "ExactOperator", b: np.ndarray, x0: np.ndarray | None = None) -> np.ndarray | None:
         """``A x = b`` for the symmetric exact PPE given as its product (``op``): conjugate
         gradients preconditioned by ``A``'s diagonal, warm started, to the relative residual
-        ``tol``; None if it does not get there (the caller assembles the matrix)."""
+        ``tol`` within :data:`MATRIX_FREE_MAXITER` iterations (the cost of about one assembly and
+        multigrid solve; a rough right-hand side, white noise, needs more); None if it does not get
+        there (the caller assembles the matrix)."""
         nb = np.linalg.norm(b)
         A = spla.LinearOperator(op.shape, matvec=op.matvec, dtype=float)
         d = op.diagonal()
@@ -171,7 +179,7 @@ class PressureSolver:
         M = spla.LinearOperator(op.shape, matvec=lambda r: r / d, dtype=float)
         res: list[float] = []
         x, _ = pyamg.krylov.cg(A, b, x0=None if x0 is None else np.asarray(x0, float).copy(), tol=self.tol,
-                               maxiter=self.maxiter, M=M, residuals=res)
+                               maxiter=min(self.maxiter, MATRIX_FREE_MAXITER), M=M, residuals=res)
         residual = float(np.linalg.norm(b - op.matvec(x)) / nb) if nb > 0 else 0.0
         if not np.isfinite(residual) or residual > 1.01 * self.tol:
             return None
