@@ -17,7 +17,8 @@ the rigid-body projection, motion and contacts; ``rest``: everything else), the 
 its ``tol`` and ``iterations`` (median over the timed steps; 0 for the direct solve) and
 ``peak_rss_MB``.
 
-    python benchmarks/scaling.py [--dim 2|3] [--ball] [--sizes 1000,4000,16000] [--steps 3] [--warm 1]
+    python benchmarks/scaling.py [--dim 2|3] [--ball] [--method auto|direct|amg|matrix-free]
+                                 [--sizes 1000,4000,16000] [--steps 3] [--warm 1]
 
 The default sizes stop at 64k (a 2-D step there takes about 3.5 s); pass
 ``--sizes 1000,4000,16000,64000,256000`` for the whole table (the 256k size needs about 3.2 GB).
@@ -81,12 +82,13 @@ def _solver(dim: int, particles: int, ball_only: bool = False):
     return solver
 
 
-def measure(dim: int, particles: int, steps: int, warm: int, ball_only: bool = False) -> dict:
-    """One size in this interpreter (see the module docstring)."""
+def measure(dim: int, particles: int, steps: int, warm: int, ball_only: bool = False, method: str = "auto") -> dict:
+    """One size in this interpreter (see the module docstring); ``method`` of the pressure solver."""
     from dropsph import isph, verlet
     from dropsph.physics import projection, rigid
 
     solver = _solver(dim, particles, ball_only)
+    solver.models.solver.method = method
     dt_max = 5e-3
     for _ in range(warm):
         solver.step(min(dt_max, solver.stable_dt()))
@@ -126,15 +128,17 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=3)
     ap.add_argument("--warm", type=int, default=1)
     ap.add_argument("--ball", action="store_true", help="3-D: a liquid ball instead of the suspension droplet")
+    ap.add_argument("--method", default="auto", choices=("auto", "direct", "amg", "matrix-free"),
+                    help="the pressure solver's path (default: its automatic choice)")
     ap.add_argument("--one", type=int, default=None, help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.one is not None:
-        print(json.dumps(measure(args.dim, args.one, args.steps, args.warm, args.ball)), flush=True)
+        print(json.dumps(measure(args.dim, args.one, args.steps, args.warm, args.ball, args.method)), flush=True)
         return
     sizes = args.sizes or ("1000,4000,16000,64000" if args.dim == 2 else "10000,30000")
     for size in (int(s) for s in sizes.split(",")):
         cmd = [sys.executable, __file__, "--dim", str(args.dim), "--one", str(size), "--steps", str(args.steps),
-               "--warm", str(args.warm)] + (["--ball"] if args.ball else [])
+               "--warm", str(args.warm), "--method", args.method] + (["--ball"] if args.ball else [])
         done = subprocess.run(cmd, capture_output=True, text=True)
         if done.returncode != 0:
             print(json.dumps({"benchmark": "scaling", "dim": args.dim, "particles_asked": size,

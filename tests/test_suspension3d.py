@@ -168,8 +168,10 @@ def test_a_3d_liquid_sphere_at_rest_keeps_its_volume_over_1e4_steps():
 
     s = suspension_droplet(6, L0, 2, 4, relax=0.05, layers_per_s=0.0, dim=3, solids=False)
     v0 = pore_structure(s.p.x, s.p.phase, L0).envelope_volume
-    for _ in range(10_000):
+    for k in range(10_000):
         s.step(min(5e-3, s.stable_dt()))
+        reach = float(np.linalg.norm(s.p.x, axis=1).max())
+        assert reach < 2 * 6 * L0, f"a particle left the sphere at step {k + 1} (t = {s.t:.4g} s, {reach / L0:.3g} spacings out)"
     v = pore_structure(s.p.x, s.p.phase, L0).envelope_volume
     print(f"3-D sphere at rest: {s.steps} steps, {s.t:.3f} s, envelope volume {v / v0 - 1:+.4%}")
     assert abs(v / v0 - 1) < 0.01
