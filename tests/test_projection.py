@@ -366,7 +366,7 @@ def test_the_matrix_free_exact_operator_equals_the_matrix():
     """``ExactOperator``'s product and diagonal against the assembled ``V D G`` (2-D, 3-D, mirror
     and periodic ghosts)."""
     from dropsph.neighbours import Boundaries
-    from dropsph.physics.projection import ExactOperator
+    from dropsph.physics.exact_operator import ExactOperator
 
     l0 = 0.25e-3
     rng = np.random.default_rng(5)
@@ -399,7 +399,7 @@ def test_the_3d_droplet_projects_matrix_free_to_the_solver_tolerance(monkeypatch
     divergence left is below the tolerance of the predictor's; a rough (white-noise) predictor,
     which needs more iterations than an assembly costs, and a solve that cannot converge fall
     back to the assembled matrix's multigrid (the run goes on)."""
-    from dropsph.physics.projection import ExactOperator
+    from dropsph.physics.exact_operator import ExactOperator
     from dropsph.scenarios.suspension import suspension_droplet
 
     def projected(velocity):

@@ -39,7 +39,8 @@ from .physics.capillarity import capillary_time_step, csf_acceleration, surface_
 from .physics.pairwise import cohesion_acceleration
 from .physics.evaporation import remove_mass
 from .physics.momentum import pressure_acceleration, viscous_acceleration
-from .physics.projection import (ExactOperator, PressureSolver, divergence, exact_projection_operator, free_surface,
+from .physics.exact_operator import ExactOperator
+from .physics.projection import (PressureSolver, divergence, exact_projection_operator, free_surface,
                                  free_surface_renormalisation, ppe_matrix, renormalised_rows)
 from .physics.rigid import RigidBodies
 from .physics.shifting import shifting_displacement

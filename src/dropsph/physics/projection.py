@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import warnings
 
-import numba
 import numpy as np
 import pyamg
 import scipy.sparse as sp
@@ -31,6 +30,7 @@ import scipy.sparse.linalg as spla
 from numba import njit, prange
 
 from ..neighbours import PairList
+from .exact_operator import exact_projection_matrix, exact_projection_operator  # noqa: F401 (the PPE's operator)
 
 
 @njit(cache=True, parallel=True)
@@ -141,7 +141,7 @@ class PressureSolver:
     preconditioner is indefinite or the iteration stalls, the solve is repeated with the
     hierarchy of the whole matrix.  ``"matrix-free"`` (and ``"auto"`` for symmetric 3-D systems
     of ``matrix_free`` = (low, high) unknowns): :meth:`solve_operator`, CG on the operator's
-    product (:class:`ExactOperator`) without assembling it, Jacobi-preconditioned; the caller
+    product (:class:`~dropsph.physics.exact_operator.ExactOperator`) without assembling it, Jacobi-preconditioned; the caller
     decides with :meth:`uses_matrix_free` before assembling.  ``iterations``, ``residual`` and the
     path ``used`` of the last solve are kept.
     """
@@ -165,7 +165,7 @@ class PressureSolver:
         lo, hi = self.matrix_free
         return symmetric and dim == 3 and lo <= n <= hi
 
-    def solve_operator(self, op: "ExactOperator", b: np.ndarray, x0: np.ndarray | None = None) -> np.ndarray | None:
+    def solve_operator(self, op, b: np.ndarray, x0: np.ndarray | None = None) -> np.ndarray | None:
         """``A x = b`` for the symmetric exact PPE given as its product (``op``): conjugate
         gradients preconditioned by ``A``'s diagonal, warm started, to the relative residual
         ``tol`` within :data:`MATRIX_FREE_MAXITER` iterations (the cost of about one assembly and
@@ -257,111 +257,6 @@ class PressureSolver:
         return x
 
 
-def divergence_matrix(vol, pairs: PairList) -> sp.csr_matrix:
-    """Sparse ``D`` (N, N*dim) with ``(D v.ravel())_i = div v_i`` of :func:`divergence`."""
-    n, dim = pairs.n, pairs.dim
-    grad = pairs.gradients()
-    vj = vol[pairs.j][:, None] * grad
-    rows = np.repeat(pairs.i, dim)
-    cols_j = (pairs.j[:, None] * dim + np.arange(dim)).ravel()
-    cols_i = (pairs.i[:, None] * dim + np.arange(dim)).ravel()
-    data = np.concatenate([(vj * pairs.sign).ravel(), -vj.ravel()])
-    return sp.csr_matrix((data, (np.concatenate([rows, rows]), np.concatenate([cols_j, cols_i]))), shape=(n, n * dim))
-
-
-def gradient_matrix(m, rho, pairs: PairList) -> sp.csr_matrix:
-    """Sparse ``G`` (N*dim, N) with ``(G p).reshape(N, dim)`` equal to :func:`~dropsph.physics.momentum.pressure_acceleration`."""
-    n, dim = pairs.n, pairs.dim
-    grad = pairs.gradients()
-    mj = m[pairs.j][:, None]
-    rows = (pairs.i[:, None] * dim + np.arange(dim)).ravel()
-    data_j = (-mj / rho[pairs.j][:, None] ** 2 * grad).ravel()
-    data_i = (-mj / rho[pairs.i][:, None] ** 2 * grad).ravel()
-    cols_j = np.repeat(pairs.j, dim)
-    cols_i = np.repeat(pairs.i, dim)
-    return sp.csr_matrix((np.concatenate([data_j, data_i]), (np.concatenate([rows, rows]), np.concatenate([cols_j, cols_i]))),
-                         shape=(n * dim, n))
-
-
-@njit(cache=True, inline="always")
-def _add_entry(col, value, row, mark, acc, cols_out, start, count, fill):
-    """Add ``value`` to column ``col`` of the row being built; returns the row's new length."""
-    if mark[col] != row:
-        mark[col] = row
-        acc[col] = 0.0
-        if fill:
-            cols_out[start + count] = col
-        count += 1
-    acc[col] += value
-    return count
-
-
-@njit(cache=True, parallel=True)
-def _vdg_rows(vol, m, irho2, indptr, j, sign, grad, free, renormal, renormalised, cols_out, vals_out, row_ptr, counts, fill,
-              chunks):
-    """Rows of ``A = V D G`` straight from the pairs (the product of :func:`divergence_matrix`
-    and :func:`gradient_matrix` without forming them), in ``chunks`` parallel blocks of rows;
-    with ``renormalised`` the free-surface rows of ``G`` are multiplied by ``renormal[l]``.
-    Without ``fill`` only the row lengths are written to ``counts[i + 1]``; with it, row ``i`` is
-    written from ``row_ptr[i]``."""
-    n = indptr.size - 1
-    dim = grad.shape[1]
-    for chunk in prange(chunks):
-        acc = np.zeros(n)
-        mark = np.full(n, -1, np.int64)
-        cD = np.empty(dim)
-        w = np.empty(dim)
-        wl = np.empty(dim)
-        for i in range(chunk * n // chunks, (chunk + 1) * n // chunks):
-            count = 0
-            if free[i]:
-                if fill:
-                    cols_out[row_ptr[i]] = i
-                    vals_out[row_ptr[i]] = 1.0
-                counts[i + 1] = 1
-                continue
-            # D row i: V_l grad sign on column (l, a); -sum_k V_l grad on (i, a), taken last
-            for a in range(dim):
-                cD[a] = 0.0
-            for k in range(indptr[i], indptr[i + 1] + 1):
-                if k < indptr[i + 1]:
-                    l = j[k]
-                    for a in range(dim):
-                        w[a] = vol[l] * grad[k, a] * sign[k, a]
-                        cD[a] -= vol[l] * grad[k, a]
-                else:
-                    l = i
-                    for a in range(dim):
-                        w[a] = cD[a]
-                if renormalised and free[l]:
-                    # D's coefficients of v_l times L_l: (L_l^T w) . g
-                    for a in range(dim):
-                        wl[a] = 0.0
-                        for b in range(dim):
-                            wl[a] += renormal[l, b, a] * w[b]
-                    for a in range(dim):
-                        w[a] = wl[a]
-                # times G rows (l, a): -m_c/rho_c^2 grad on column c, -m_c/rho_l^2 grad on column l
-                self_sum = 0.0
-                for k2 in range(indptr[l], indptr[l + 1]):
-                    c = j[k2]
-                    dot = 0.0
-                    for a in range(dim):
-                        dot += w[a] * grad[k2, a]
-                    if dot == 0.0:
-                        continue
-                    dot *= -vol[i] * m[c]
-                    self_sum += dot
-                    if not free[c]:
-                        count = _add_entry(c, dot * irho2[c], i, mark, acc, cols_out, row_ptr[i], count, fill)
-                if self_sum != 0.0 and not free[l]:
-                    count = _add_entry(l, self_sum * irho2[l], i, mark, acc, cols_out, row_ptr[i], count, fill)
-            if fill:
-                for q in range(row_ptr[i], row_ptr[i] + count):
-                    vals_out[q] = acc[cols_out[q]]
-            counts[i + 1] = count
-
-
 def free_surface_renormalisation(vol, pairs: PairList, free: np.ndarray) -> np.ndarray:
     """Per-particle matrices ``L`` (N, dim, dim): on free-surface particles the inverse of
     ``M_i = sum_j V_j grad_i W_ij (x_j - x_i)^T`` (Bonet & Lok 1999's gradient correction; the
@@ -388,122 +283,3 @@ def free_surface_renormalisation(vol, pairs: PairList, free: np.ndarray) -> np.n
 def renormalised_rows(a: np.ndarray, renormal: np.ndarray | None) -> np.ndarray:
     """``a`` (N, dim) with each row multiplied by its particle's ``renormal`` matrix (None: ``a``)."""
     return a if renormal is None else np.einsum("nab,nb->na", renormal, a)
-
-
-def exact_projection_operator(vol, m, rho, pairs: PairList, free: np.ndarray, renormal=None) -> sp.csr_matrix:
-    """The matrix ``A`` of :func:`exact_projection_matrix` assembled in one numba pass over the
-    pairs instead of two sparse products (equal to round-off; tests), for the time loop."""
-    n = pairs.n
-    grad = pairs.gradients()
-    free = np.asarray(free, np.bool_)
-    lmat = np.zeros((1, pairs.dim, pairs.dim)) if renormal is None else np.ascontiguousarray(renormal, float)
-    args = (np.asarray(vol, float), np.asarray(m, float), 1.0 / np.asarray(rho, float) ** 2, pairs.indptr, pairs.j,
-            np.ascontiguousarray(pairs.sign, float), np.ascontiguousarray(grad), free, lmat, renormal is not None)
-    chunks = max(1, min(numba.get_num_threads() * 4, n))
-    counts = np.zeros(n + 1, np.int64)
-    _vdg_rows(*args, np.zeros(1, np.int64), np.zeros(1), counts, counts, False, chunks)
-    row_ptr = np.cumsum(counts)
-    cols = np.empty(row_ptr[-1], np.int64)
-    vals = np.empty(row_ptr[-1])
-    _vdg_rows(*args, cols, vals, row_ptr, np.zeros(n + 1, np.int64), True, chunks)
-    A = sp.csr_matrix((vals, cols, row_ptr), shape=(n, n))
-    A.sort_indices()
-    return A
-
-
-@njit(cache=True, parallel=True)
-def _exact_apply(q, vol, m, irho2, indptr, j, sign, mirrored, grad, g, out):
-    """``out = V D (G q)`` for 2-D or 3-D pairs; ``g`` (N, dim) the work array of ``G q``.
-    Scalar accumulators, and mirror signs only where a pair list has mirror ghosts (the pass is
-    bound by reading the pair arrays)."""
-    n = indptr.size - 1
-    three = grad.shape[1] == 3
-    for l in prange(n):  # G q: eq 19's gradient (-grad q / rho), as pressure_acceleration
-        ql = q[l] * irho2[l]
-        s0 = 0.0
-        s1 = 0.0
-        s2 = 0.0
-        for k in range(indptr[l], indptr[l + 1]):
-            jj = j[k]
-            c = -m[jj] * (ql + q[jj] * irho2[jj])
-            s0 += c * grad[k, 0]
-            s1 += c * grad[k, 1]
-            if three:
-                s2 += c * grad[k, 2]
-        g[l, 0] = s0
-        g[l, 1] = s1
-        if three:
-            g[l, 2] = s2
-    for i in prange(n):  # V D (G q): the divergence, as divergence()
-        g0 = g[i, 0]
-        g1 = g[i, 1]
-        g2 = g[i, 2] if three else 0.0
-        acc = 0.0
-        for k in range(indptr[i], indptr[i + 1]):
-            l = j[k]
-            if mirrored:
-                t = (g[l, 0] * sign[k, 0] - g0) * grad[k, 0] + (g[l, 1] * sign[k, 1] - g1) * grad[k, 1]
-                if three:
-                    t += (g[l, 2] * sign[k, 2] - g2) * grad[k, 2]
-            else:
-                t = (g[l, 0] - g0) * grad[k, 0] + (g[l, 1] - g1) * grad[k, 1]
-                if three:
-                    t += (g[l, 2] - g2) * grad[k, 2]
-            acc += vol[l] * t
-        out[i] = vol[i] * acc
-
-
-class ExactOperator:
-    """The symmetric exact PPE ``A = V D G`` of :func:`exact_projection_matrix` as a product
-    ``A q`` of two passes over the pairs (eq 19's gradient, then the divergence) instead of its
-    matrix: free-surface rows are the identity and their columns drop out (``q = 0`` there).
-    Equal to the assembled matrix's product to round-off (tests)."""
-
-    def __init__(self, vol, m, rho, pairs: PairList, free: np.ndarray):
-        self.vol, self.m = np.asarray(vol, float), np.asarray(m, float)
-        self.irho2 = 1.0 / np.asarray(rho, float) ** 2
-        self.pairs, self.free = pairs, np.asarray(free, bool)
-        self.grad = np.ascontiguousarray(pairs.gradients())
-        self.sign = np.ascontiguousarray(pairs.sign, float)
-        self.mirrored = bool(np.any(self.sign != 1.0))
-        self.shape = (pairs.n, pairs.n)
-        self._g = np.empty((pairs.n, pairs.dim))
-
-    def matvec(self, x) -> np.ndarray:
-        x = np.asarray(x, float).reshape(-1)
-        q = np.where(self.free, 0.0, x)
-        out = np.empty(self.shape[0])
-        _exact_apply(q, self.vol, self.m, self.irho2, self.pairs.indptr, self.pairs.j, self.sign, self.mirrored, self.grad,
-                     self._g, out)
-        return np.where(self.free, x, out)
-
-    def diagonal(self) -> np.ndarray:
-        """``A_ii`` from each particle's own pairs, ``V_i/rho_i^2 (m_i sum_j V_j |g_ij|^2 +
-        (sum_j V_j g_ij) . (sum_j m_j g_ij))`` with ``g_ij = grad_i W_ij`` (exact without mirror
-        ghosts; a preconditioner in any case); 1 on free-surface rows."""
-        pairs, g = self.pairs, self.grad
-        i = np.repeat(np.arange(pairs.n), np.diff(pairs.indptr))
-        vj, mj = self.vol[pairs.j], self.m[pairs.j]
-        s1 = np.bincount(i, weights=vj * np.einsum("ka,ka->k", g, g), minlength=pairs.n)
-        gv = np.stack([np.bincount(i, weights=vj * g[:, a], minlength=pairs.n) for a in range(pairs.dim)], axis=1)
-        gm = np.stack([np.bincount(i, weights=mj * g[:, a], minlength=pairs.n) for a in range(pairs.dim)], axis=1)
-        d = self.vol * self.irho2 * (self.m * s1 + np.einsum("na,na->n", gv, gm))
-        return np.where(self.free, 1.0, d)
-
-
-def exact_projection_matrix(vol, m, rho, pairs: PairList, free: np.ndarray, renormal=None):
-    """``A = V D G`` (N, N) and ``D``, ``G``: solving ``A p = -V D v*/dt`` makes the corrected
-    velocity divergence-free (in the sense of :func:`divergence`) on every particle that is not
-    on the free surface.  For equal densities ``rho G`` is the ``V``-adjoint of ``D`` (eq 19's
-    symmetric form; ``G p = -grad p / rho``), so ``A = rho G^T V G`` is symmetric positive semi-definite; free-surface rows and columns
-    become the identity (``p = 0`` there).  ``renormal`` (:func:`free_surface_renormalisation`):
-    the free-surface rows of ``G`` multiplied by it (``A`` is then not symmetric)."""
-    D = divergence_matrix(vol, pairs)
-    G = gradient_matrix(m, rho, pairs)
-    if renormal is not None:
-        G = (sp.block_diag(list(np.asarray(renormal, float)), format="csr") @ G).tocsr()
-    A = (sp.diags(vol) @ D @ G).tocsr()
-    keep = sp.diags((~free).astype(float))
-    A = (keep @ A @ keep + sp.diags(free.astype(float))).tocsr()
-    A.eliminate_zeros()
-    return A, D, G
