@@ -63,18 +63,14 @@ def _slab_tension(x, v, pairs, spacing, cutoff, s, density, L):
     (each pair is listed from both sides, hence 1/2) and the kinetic term, ``p_N - p_T`` with
     ``p_T`` the mean of the tangential components, over the area ``L^(dim-1)`` of each surface."""
     dim = x.shape[1]
+
+    def normal_minus_tangential(a):
+        return a[:, -1] ** 2 - np.mean(a[:, :-1] ** 2, axis=1)
+
     f = pair_force(pairs.r, spacing, cutoff, s)
-    if dim == 2:
-        normal_minus_tangential = pairs.xij[:, 1] ** 2 - pairs.xij[:, 0] ** 2
-    else:
-        normal_minus_tangential = pairs.xij[:, -1] ** 2 - np.mean(pairs.xij[:, :-1] ** 2, axis=1)
-    w = f * normal_minus_tangential / np.where(pairs.r > 0, pairs.r, np.inf)
+    w = f * normal_minus_tangential(pairs.xij) / np.where(pairs.r > 0, pairs.r, np.inf)
     m = density * spacing**dim
-    u = v - v.mean(axis=0)
-    if dim == 2:
-        kinetic = m * float(np.sum(u[:, 1] ** 2 - u[:, 0] ** 2))  # p_N - p_T of the agitation
-    else:
-        kinetic = m * float(np.sum(u[:, -1] ** 2 - np.mean(u[:, :-1] ** 2, axis=1)))
+    kinetic = m * float(np.sum(normal_minus_tangential(v - v.mean(axis=0))))  # p_N - p_T of the agitation
     return float((0.5 * m * w.sum() + kinetic) / (2.0 * L ** (dim - 1)))
 
 

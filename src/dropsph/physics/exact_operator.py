@@ -194,7 +194,7 @@ class ExactOperator:
         (sum_j V_j g_ij) . (sum_j m_j g_ij))`` with ``g_ij = grad_i W_ij`` (exact without mirror
         ghosts; a preconditioner in any case); 1 on free-surface rows."""
         pairs, g = self.pairs, self.grad
-        i = np.repeat(np.arange(pairs.n), np.diff(pairs.indptr))
+        i = pairs.i
         vj, mj = self.vol[pairs.j], self.m[pairs.j]
         s1 = np.bincount(i, weights=vj * np.einsum("ka,ka->k", g, g), minlength=pairs.n)
         gv = np.stack([np.bincount(i, weights=vj * g[:, a], minlength=pairs.n) for a in range(pairs.dim)], axis=1)

@@ -57,6 +57,11 @@ MORPHOLOGY_KEYS = ("liquid_mass_fraction", "porosity", "mean_pore_size_m", "soli
                    "shell_thickness_m", "hollowness", "core_void_fraction", "coordination_number", "shrinkage")
 
 
+def _grid(axis: np.ndarray, dim: int) -> np.ndarray:
+    """Every point of ``axis`` x ... x ``axis`` (``dim`` times), (n, dim), the last axis fastest."""
+    return np.stack(np.meshgrid(*([axis] * dim), indexing="ij"), axis=-1).reshape(-1, dim)
+
+
 def solid_centres(radius_spacings: float, solid_diameter_spacings: float, solid_pitch_spacings: float,
                   placement: str = "lattice", rng: np.random.Generator | None = None, dim: int = 2) -> np.ndarray:
     """Centres (n, ``dim``) of the solid discs (2-D) or balls (3-D) [spacings], every solid at
@@ -72,16 +77,14 @@ def solid_centres(radius_spacings: float, solid_diameter_spacings: float, solid_
     r_solid = 0.5 * solid_diameter_spacings
     limit = radius_spacings - 2.0 - r_solid
     n = int(radius_spacings // solid_pitch_spacings) + 1
-    grid = np.arange(-n, n + 1) * solid_pitch_spacings
-    nodes = np.stack(np.meshgrid(*([grid] * dim), indexing="ij"), axis=-1).reshape(-1, dim)
+    nodes = _grid(np.arange(-n, n + 1) * solid_pitch_spacings, dim)
     lattice = nodes[np.linalg.norm(nodes, axis=1) < limit]
     if placement == "lattice":
         return lattice
     if rng is None:
         raise ValueError("random.solid_placement: a random placement needs a seeded generator")
     m = int(np.ceil(radius_spacings)) + 1
-    axis = np.arange(-m, m + 1, dtype=float)
-    cand = np.stack(np.meshgrid(*([axis] * dim), indexing="ij"), axis=-1).reshape(-1, dim)
+    cand = _grid(np.arange(-m, m + 1, dtype=float), dim)
     cand = cand[np.linalg.norm(cand, axis=1) < limit]
     gap2 = (solid_diameter_spacings + 1.0) ** 2
     for _ in range(20):  # a few fresh orders before giving up
