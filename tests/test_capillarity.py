@@ -119,15 +119,17 @@ def test_small_drop_relaxes_to_its_laplace_pressure():
     assert r["rms_speed_over_capillary"] < 0.02, r
 
 
-def test_surface_tension_with_solids_is_refused_until_contact_angles_exist():
+def test_surface_tension_with_suspended_solids_is_refused_until_their_contact_angles_exist():
     from dropsph.particles import Particles, Phase
     from dropsph.isph import FlowSolver
 
     x = ball(6 * SPACING, SPACING, 2)
     phase = np.where(np.linalg.norm(x, axis=1) < 2 * SPACING, Phase.SOLID, Phase.LIQUID).astype(np.int8)
     p = Particles.from_arrays(x, phase, SPACING, 300.0, DENSITY, body=np.where(phase == Phase.SOLID, 0, -1))
-    with pytest.raises(ValueError, match="solids are not supported"):
-        FlowSolver(p, FlowModels(surface_tension=SIGMA))
+    from dropsph.physics.wetting import Wetting
+    for wetting in (None, Wetting(60.0)):  # a contact angle exists only on a fixed wall
+        with pytest.raises(ValueError, match="solids need a contact angle"):
+            FlowSolver(p, FlowModels(surface_tension=SIGMA, wetting=wetting))
 
 
 def test_surface_force_adds_no_net_force_to_a_body():

@@ -26,6 +26,12 @@ Liquid drops without gravity or drying, built through :class:`~dropsph.isph.Flow
   same viscosity (20 mPa s; Ohnesorge numbers 0.04 and 0.02): the ratio of the two times is 2
   within 10 % (capillary-inertial scaling ``t ~ sqrt(rho R^3 / sigma)``).
 
+* **Static contact angle.**  A 2-D drop of the half-disc's area (``R`` = 10 and 16 spacings) on a
+  fixed flat wall of four particle layers, started as a lattice cap at 90° (at 70° or 110° for a
+  prescribed 90°), settles for 10 capillary times at viscosity 0.1 Pa s with the contact angle
+  of :mod:`dropsph.physics.wetting`; its angle (:meth:`~dropsph.physics.wetting.Wetting.cap_angle`)
+  within 5° of the prescribed 30°, 60°, 90°, 120°, 150°, the rms speed reported.
+
 Every drop is water-like (998 kg m^-3), spacing 0.25 mm, SI units throughout.
 """
 
@@ -37,9 +43,11 @@ from pathlib import Path
 
 import numpy as np
 
-from .isph import FlowSolver
+from .isph import FlowModels, FlowSolver
 from .lattice import ball, box
+from .particles import Particles, Phase
 from .physics.capillarity import capillary_time_step, laplace_time
+from .physics.wetting import Wetting
 from .run_folder import write_json
 from .scenarios.capillary_drop import aspect, equivalent_radius, interior_pressure, liquid_drop
 
@@ -150,6 +158,43 @@ def square_to_disc_time(side_spacings: float, sigma: float, viscosity: float) ->
     return done[0] if done else float("nan")
 
 
+def sessile_drop(radius_spacings: float, start_deg: float, contact_angle_deg: float, sigma: float = SIGMA,
+                 viscosity: float = 0.1) -> FlowSolver:
+    """A 2-D drop with the area of a half-disc of ``radius_spacings`` as a lattice cap meeting the
+    wall ``y = 0`` at ``start_deg``, on a fixed wall of four particle layers wide enough for the
+    cap at ``contact_angle_deg`` (:class:`~dropsph.physics.wetting.Wetting`); no gravity."""
+    def cap_radius(deg):
+        t = math.radians(deg)
+        return radius_spacings * math.sqrt((math.pi / 2) / (t - math.sin(t) * math.cos(t)))
+
+    r0 = cap_radius(start_deg)
+    half = int(max(r0, cap_radius(contact_angle_deg) * math.sin(math.radians(min(contact_angle_deg, 90.0)))) + 10)
+    pts = box((-half * SPACING, -4 * SPACING), (half * SPACING, (2 * r0 + 2) * SPACING), SPACING)
+    centre_y = -r0 * SPACING * math.cos(math.radians(start_deg))
+    liquid = (pts[:, 1] > 0) & (np.hypot(pts[:, 0], pts[:, 1] - centre_y) < r0 * SPACING)
+    wall = pts[:, 1] < 0
+    x = np.r_[pts[liquid], pts[wall]]
+    phase = np.r_[np.full(int(liquid.sum()), Phase.LIQUID), np.full(int(wall.sum()), Phase.SOLID)].astype(np.int8)
+    p = Particles.from_arrays(x, phase, SPACING, 300.0, DENSITY)
+    models = FlowModels(density=DENSITY, viscosity=viscosity, surface_tension=sigma, wetting=Wetting(contact_angle_deg))
+    return FlowSolver(p, models, fixed=phase == Phase.SOLID)
+
+
+def settled_contact_angle(radius_spacings: float, start_deg: float, contact_angle_deg: float,
+                          capillary_times: float = 10.0, dt_fraction: float = 1.0) -> dict:
+    """Run :func:`sessile_drop` for ``capillary_times`` of ``sqrt(rho R^3 / sigma)`` (steps of
+    ``dt_fraction`` times the stable step); its cap angle [deg] and rms speed over ``sqrt(sigma/(rho R))``."""
+    s = sessile_drop(radius_spacings, start_deg, contact_angle_deg)
+    radius = radius_spacings * SPACING
+    t0 = time.perf_counter()
+    advance(s, capillary_times * laplace_time(DENSITY, radius, SIGMA), dt_max=math.inf if dt_fraction == 1.0 else
+            dt_fraction * capillary_time_step(DENSITY, s.h, SIGMA))
+    liquid = s.p.phase == Phase.LIQUID
+    rms = float(np.sqrt(np.mean(np.sum(s.p.v[liquid] ** 2, axis=1))))
+    return {"angle_deg": s.models.wetting.cap_angle(s.p.x, s.last["free"] & liquid, SPACING), "steps": s.steps,
+            "rms_speed_over_capillary": rms / math.sqrt(SIGMA / (DENSITY * radius)), "wall_s": time.perf_counter() - t0}
+
+
 def _check(name, measured, limit, **extra):
     return {"name": name, "measured": float(measured), "limit": float(limit), "passed": bool(measured <= limit), **extra}
 
@@ -186,6 +231,12 @@ def capillarity_checks(quick: bool = False) -> tuple[list[dict], dict]:
     t4 = square_to_disc_time(20, 4.0 * SIGMA, 0.02)
     reported["square to disc"] = {"time_sigma_s": t1, "time_4sigma_s": t4}
     checks.append(_check("square to disc: |t(sigma) / t(4 sigma) / 2 - 1|", abs(t1 / t4 / 2.0 - 1.0), 0.10))
+    for radius, start90 in ((10, 70.0), (16, 110.0)):
+        for angle in (30.0, 60.0, 90.0, 120.0, 150.0):
+            r = settled_contact_angle(radius, start90 if angle == 90.0 else 90.0, angle)
+            reported[f"contact angle {angle:g} R={radius}"] = r
+            error = abs(r["angle_deg"] - angle) if math.isfinite(r["angle_deg"]) else math.inf
+            checks.append(_check(f"static contact angle {angle:g} deg, 2-D drop R={radius}: |theta - theta_s| (deg)", error, 5.0))
     return checks, reported
 
 

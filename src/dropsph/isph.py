@@ -35,7 +35,8 @@ from .neighbours import Boundaries, connected_groups
 from .verlet import VerletList
 from .operators import density_summation
 from .particles import Particles, Phase
-from .physics.capillarity import capillary_time_step, csf_acceleration, surface_curvature, without_net_force
+from .physics.capillarity import (capillary_time_step, csf_acceleration, free_surface_curvature, interior_curvature,
+                                  surface_curvature, without_net_force)
 from .physics.pairwise import cohesion_acceleration
 from .physics.momentum import pressure_acceleration, viscous_acceleration
 from .physics.exact_operator import ExactOperator
@@ -59,8 +60,9 @@ class FlowModels:
     ``shifting``: coefficient ``A`` of Lind et al.'s particle shifting (0: off; about 2 in long runs);
     ``evaporation``: e.g. :class:`~dropsph.physics.evaporation.ScaledEvaporation`, applied after the
     corrector (None: no drying); ``surface_tension`` N/m of the liquid's free surface as a
-    balanced continuum surface force (:mod:`dropsph.physics.capillarity`; 0: none; liquid
-    bodies only until contact angles on the solids exist)."""
+    balanced continuum surface force (:mod:`dropsph.physics.capillarity`; 0: none; with solids
+    only on a fixed flat wall with a ``wetting``: :class:`~dropsph.physics.wetting.Wetting`, its
+    contact angle)."""
 
     density: float = 998.0
     viscosity: float = 1e-3
@@ -74,6 +76,7 @@ class FlowModels:
     shifting: float = 0.0
     evaporation: object = None
     surface_tension: float = 0.0
+    wetting: object = None
     solver: PressureSolver = field(default_factory=PressureSolver)
 
     def __post_init__(self):
@@ -106,9 +109,13 @@ class FlowSolver:
         self.pressure = np.zeros(particles.n)
         self.flow_mass = particles.m.copy()  # kinematic mass (kg, per unit depth in 2-D)
         models.solver.tol = models.tol
-        if models.surface_tension > 0 and np.any(particles.phase == Phase.SOLID):
-            raise ValueError("FlowModels.surface_tension: solids are not supported yet (their contact angle has no model); "
-                             "use the eq-22 pair force (cohesion) for suspensions")
+        solid = particles.phase == Phase.SOLID
+        if models.surface_tension > 0 and np.any(solid) and (models.wetting is None or np.any(solid & ~self.fixed)
+                                                               or particles.x.shape[1] != 2):
+            raise ValueError("FlowModels.surface_tension: solids need a contact angle, which is modelled only on a fixed "
+                             "flat wall in 2-D (FlowModels.wetting); use the eq-22 pair force (cohesion) for suspensions")
+        self.wall = solid & self.fixed if models.wetting is not None else None
+        self._band = None
         in_body = particles.body >= 0
         self.bodies = RigidBodies.from_particles(particles.x, particles.m, particles.body) if np.any(in_body) else None
         self.last = {}
@@ -165,6 +172,10 @@ class FlowSolver:
 
     def _accelerations(self, pairs) -> np.ndarray:
         p, m = self.p, self.models
+        band = self.__dict__.get("_band")
+        if band is not None and band.size == p.n:  # the contact line slips (physics.wetting)
+            keep = m.wetting.slip(pairs, band, self.wall)
+            pairs = pairs.restrict_pairs(keep)
         a = viscous_acceleration(p.v, self.flow_mass, p.rho, m.viscosity, pairs, self.eta)
         if len(m.body_force):
             a += np.asarray(m.body_force, float)
@@ -185,11 +196,15 @@ class FlowSolver:
         kappa = renormal = None
         if m.surface_tension > 0:
             groups = connected_groups(pairs_s, active)  # inactive particles have no pairs: each a group of its own
-            kappa = surface_curvature(x_star, np.where(active, vol, 0.0), free & active, pairs_s, groups)
+            if m.wetting is None:
+                kappa = surface_curvature(x_star, np.where(active, vol, 0.0), free & active, pairs_s, groups)
+            else:
+                kappa = self._wetting_curvature(x_star, vol, free, active, pairs_s)
             if m.ppe == "exact":
                 renormal = free_surface_renormalisation(vol, pairs_s, free & active)
             a_s = csf_acceleration(m.surface_tension, kappa, free, self.flow_mass, p.rho, pairs_s, groups, renormal)
-            v_star = v_star + dt * np.where(moving[:, None], a_s, 0.0)
+            # a wall's particles take the force too: the projection sees the balanced force there
+            v_star = v_star + dt * np.where((active if m.wetting is not None else moving)[:, None], a_s, 0.0)
         div_star = divergence(v_star, vol, pairs_s)
         rhs = div_star / dt
         if m.relax > 0:
@@ -248,6 +263,17 @@ class FlowSolver:
         p.x, p.v, self.pressure = x_new, v_new, pres
         self.t += dt
         self.steps += 1
+
+    def _wetting_curvature(self, x, vol, free, active, pairs):
+        """The curvature (N,) [1/m] with a contact angle on a fixed wall (:mod:`dropsph.physics.wetting`):
+        the liquid's free-surface curvature with the contact-line kink, inside the kernel average,
+        the wall the liquid's next to it; the band is kept for the next step's slip."""
+        liquid = active & ~self.wall
+        lfree = free & liquid
+        kappa, normal = free_surface_curvature(x, np.where(liquid, vol, 0.0), lfree, pairs)
+        kappa, self._band = self.models.wetting.contact_line(x, liquid, lfree, kappa, normal, self.p.spacing, pairs)
+        kappa = interior_curvature(kappa, lfree, liquid, pairs)
+        return self.models.wetting.wall_curvature(kappa, liquid, self.wall, pairs)
 
     def stable_dt(self, cfl: float = 0.25, visc: float = 0.125, force: float = 0.25) -> float:
         """Time-step limits [s]: CFL ``cfl h / |v|max``, viscous ``visc h^2 / nu``, force

@@ -269,7 +269,10 @@ class PairList:
 
     def restrict(self, active: np.ndarray) -> "PairList":
         """The pairs whose both ends are ``active`` (N,) bool; rows of inactive particles become empty."""
-        keep = active[self.i] & active[self.j]
+        return self.restrict_pairs(active[self.i] & active[self.j])
+
+    def restrict_pairs(self, keep: np.ndarray) -> "PairList":
+        """The pairs where ``keep`` (nnz,) bool is set, in their order."""
         counts = np.bincount(self.i[keep], minlength=self.n)
         indptr = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
         return PairList(indptr=indptr, j=self.j[keep], jext=self.jext[keep], sign=self.sign[keep],

@@ -174,10 +174,18 @@ def surface_curvature(x, vol, free, pairs: PairList, groups=None) -> np.ndarray:
     docstring): on the ``free`` particles the smoothed circle/sphere fit, inside their kernel
     average.  ``x`` (N, dim) m, ``vol`` (N,) m^dim (0 for particles outside the body);
     ``groups``: the bodies, ``connected_groups(pairs, vol > 0)``, where the caller has them."""
-    x = np.asarray(x, float)
-    n, dim = x.shape
     vol = np.asarray(vol, float)
     free = np.asarray(free, np.bool_)
+    kappa, _ = free_surface_curvature(x, vol, free, pairs)
+    return interior_curvature(kappa, free, vol > 0, pairs, groups)
+
+
+def free_surface_curvature(x, vol, free, pairs: PairList) -> tuple[np.ndarray, np.ndarray]:
+    """Steps 1-3 and the averaging along the surface of step 4 (module docstring): the curvature
+    (N,) [1/m] on the ``free`` particles (0 elsewhere) and the smoothed outward normals (N, dim)
+    of the body of particles with ``vol`` > 0 (m^dim)."""
+    x = np.asarray(x, float)
+    n, dim = x.shape
     present = vol > 0
     w0 = _w(0.0, pairs.h, dim)
     normal = smoothed_normals(-colour_gradient(present.astype(float), vol, pairs) * vol[:, None], pairs)
@@ -190,7 +198,14 @@ def surface_curvature(x, vol, free, pairs: PairList, groups=None) -> np.ndarray:
     along = free[pairs.i] & free[pairs.j]
     num = kappa * w0 + np.bincount(pairs.i, weights=np.where(along, pairs.w * kappa[pairs.j], 0.0), minlength=n)
     den = w0 + np.bincount(pairs.i, weights=np.where(along, pairs.w, 0.0), minlength=n)
-    kappa = np.where(free, num / den, 0.0)
+    return np.where(free, num / den, 0.0), normal
+
+
+def interior_curvature(kappa, free, present, pairs: PairList, groups=None) -> np.ndarray:
+    """The curvature (N,) [1/m] with the ``present`` particles off the ``free`` surface given the
+    kernel average of the free-surface values ``kappa`` in their support (the body's mean of
+    them deeper down; ``groups`` as for :func:`surface_curvature`), 0 on absent particles."""
+    n = pairs.n
     near = free[pairs.j]
     num = np.bincount(pairs.i, weights=np.where(near, pairs.w * kappa[pairs.j], 0.0), minlength=n)
     den = np.bincount(pairs.i, weights=np.where(near, pairs.w, 0.0), minlength=n)

@@ -1,0 +1,176 @@
+"""Contact angle of the balanced continuum surface force on a flat solid wall (2-D).
+
+With the balanced surface force of :mod:`dropsph.physics.capillarity` and a wall whose particles
+take part in the projection (fixed particles, their surface-force term seen by the projection),
+any circular cap is an equilibrium: the integral ``-sigma kappa n dA`` over a surface that ends
+at a solid lacks the surface's line force at its end, so nothing sets the angle.  Young's
+condition ``cos theta = cos theta_s`` (Young 1805) is the balance of that line force along the
+wall; its unbalanced part ``sigma (cos theta_s - cos theta_d)`` per unit length (Huber, Keller,
+Säckel et al., J. Comput. Phys. 310 (2016) 459, their contact-line force) drives the contact line.
+
+Here it enters as what a sharp interface that meets the wall at ``theta_s`` has and the drop's
+surface (at the dynamic angle ``theta_d``) lacks: a kink of the surface at the contact line, whose
+curvature integrates to the turn of the tangent, ``integral kappa ds = theta_s - theta_d``
+(Brackbill, Kothe & Zemach 1992 impose ``theta_s`` as the interface normal at the wall, which
+makes the same kink).  The kink is a curvature, so it acts through the Laplace pressure of the
+balanced force and the projection resists it as it resists any capillary pressure; a force put
+on the contact-line particles directly is not resisted by their ``p = 0`` and ejects them.  Per
+contact line:
+
+1. the contact-line band: the free-surface liquid particles, each with at least
+   ``min_neighbours`` liquid particles in its support (lone particles are left out), within
+   ``band_width`` above the lowest of them within ``fit_radius`` (and within ``band`` of the
+   wall);
+2. the dynamic angle ``theta_d``: the circle of the local curvature (median of the free-surface
+   curvature more than ``far`` above the wall within ``fit_radius``) fitted to the free-surface
+   particle centres within ``fit_radius`` (Gauss-Newton for its centre ``c``), widened by half a
+   spacing (centres lie about that deep below the surface), meets the wall plane at
+   ``cos theta_d = -(c - x_w) . s / (rho + l0 / 2)``, ``s`` the wall's unit normal into the
+   liquid, ``x_w`` a point of the plane;
+3. each of the band's ``n_b`` particles gets the circle's curvature plus
+   ``(theta_s - theta_d) / (n_b l0)`` (the kink, ``n_b l0`` the band's surface length in 2-D);
+4. the wall particles take the curvature of the liquid next to them (kernel average, spread
+   into the wall layer by layer; deeper ones the liquid's mean), so that the wall under the
+   contact line carries the same capillary pressure as the liquid there;
+5. the contact line slips: the liquid particles of the band and those with a band particle in
+   their support have no viscous coupling to the wall (no-slip elsewhere), the contact-line
+   slip without which a moving contact line is pinned (Huber et al. 2016; Qian, Wang & Sheng
+   2003).
+
+The angle of a drop (:func:`cap_angle`) is measured the same way on its cap (the circle fitted to
+the free-surface particles more than two spacings above the wall).  2-D; SI units (lengths m,
+curvature 1/m, angles in the arguments degrees).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from ..neighbours import PairList
+
+
+@dataclass
+class Wetting:
+    """Contact angle ``contact_angle_deg`` (0-180, measured in the liquid) on the flat wall through
+    ``wall_point`` (m) with unit normal ``wall_normal`` pointing into the liquid; the wall's
+    particles (``wall`` mask, set by the solver) are fixed.  Lengths of the contact-line model
+    (module docstring) in spacings."""
+
+    contact_angle_deg: float
+    wall_point: tuple = (0.0, 0.0)
+    wall_normal: tuple = (0.0, 1.0)
+    band_spacings: float = 3.0
+    band_width_spacings: float = 1.0
+    fit_spacings: float = 10.0
+    far_spacings: float = 3.0
+    min_neighbours: int = 6
+
+    def __post_init__(self):
+        if not 0.0 < self.contact_angle_deg < 180.0:
+            raise ValueError(f"contact angle: must be between 0 and 180 degrees, got {self.contact_angle_deg}")
+        s = np.asarray(self.wall_normal, float)
+        if s.shape != (2,) or not np.linalg.norm(s) > 0:
+            raise ValueError("wall normal: must be a non-zero 2-D vector")
+        self.normal = s / np.linalg.norm(s)
+        self.point = np.asarray(self.wall_point, float)
+
+    def height(self, x) -> np.ndarray:
+        """Distance (N,) [m] of the positions ``x`` above the wall plane."""
+        return (np.asarray(x, float) - self.point) @ self.normal
+
+    def contact_line(self, x, liquid, free, kappa, normal, spacing: float, pairs: PairList):
+        """The free-surface curvature ``kappa`` (N,) [1/m] with the contact-line kink (steps 1-3 of
+        the module docstring) and the band (N,) bool; ``normal`` (N, 2) the outward normals."""
+        kappa = np.array(kappa, float)
+        band = np.zeros(len(kappa), bool)
+        count = np.bincount(pairs.i, weights=liquid[pairs.j].astype(float), minlength=pairs.n)
+        cand = np.flatnonzero(free & liquid & (count >= self.min_neighbours))
+        if cand.size < 4:
+            return kappa, band
+        h = self.height(x[cand])
+        tree = cKDTree(x[cand])
+        near = tree.query_ball_point(x[cand], self.fit_spacings * spacing)
+        width = self.band_width_spacings * spacing
+        for a in np.flatnonzero(h < self.band_spacings * spacing):
+            hood = np.asarray(near[a])
+            if h[a] < h[hood].min() + width:
+                band[cand[a]] = True
+        theta_s = math.radians(self.contact_angle_deg)
+        out = kappa.copy()
+        for a in np.flatnonzero(band[cand]):
+            hood = np.asarray(near[a])
+            far = hood[h[hood] > self.far_spacings * spacing]
+            k_local = float(np.median(kappa[cand[far]])) if far.size else float(np.mean(kappa[cand]))
+            rho = max(1.0 / k_local - 0.5 * spacing, spacing) if k_local > 0 else 1e3 * spacing
+            pts = x[cand[hood]]
+            start = pts.mean(axis=0) - rho * _unit(normal[cand[hood]].sum(axis=0))
+            c = _centre_of_radius(pts, rho, start)
+            theta_d = _angle(c, rho + 0.5 * spacing, self.point, self.normal)
+            n_band = int(np.count_nonzero(band[cand[hood]]))
+            out[cand[a]] = 1.0 / (rho + 0.5 * spacing) + (theta_s - theta_d) / (n_band * spacing)
+        return out, band
+
+    @staticmethod
+    def wall_curvature(kappa, liquid, wall, pairs: PairList, layers: int = 4) -> np.ndarray:
+        """Step 4: ``kappa`` (N,) with the wall particles given the kernel average of the values next
+        to them, ``layers`` passes deep; the rest of the wall the liquid's mean."""
+        out = np.array(kappa, float)
+        out[wall] = float(np.mean(kappa[liquid])) if np.any(liquid) else 0.0
+        known = np.asarray(liquid, bool).copy()
+        for _ in range(layers):
+            nb = known[pairs.j] & wall[pairs.i]
+            num = np.bincount(pairs.i, weights=np.where(nb, pairs.w * out[pairs.j], 0.0), minlength=pairs.n)
+            den = np.bincount(pairs.i, weights=np.where(nb, pairs.w, 0.0), minlength=pairs.n)
+            new = wall & ~known & (den > 0)
+            out[new] = num[new] / den[new]
+            known |= new
+        return out
+
+    @staticmethod
+    def slip(pairs: PairList, band, wall) -> np.ndarray:
+        """Step 5: the pairs (nnz,) bool that keep their viscous coupling: all but those joining a
+        wall particle to a band particle or to a liquid particle with a band particle in its support."""
+        near = band | (np.bincount(pairs.i, weights=band[pairs.j].astype(float), minlength=pairs.n) > 0)
+        near &= ~wall
+        return ~((near[pairs.i] & wall[pairs.j]) | (wall[pairs.i] & near[pairs.j]))
+
+    def cap_angle(self, x, liquid_free, spacing: float, above_spacings: float = 2.0) -> float:
+        """Contact angle [deg] of a drop: the circle fitted (algebraically) to the free-surface
+        liquid particles more than ``above_spacings`` above the wall, widened by half a spacing,
+        against the wall plane; nan with fewer than 3 such particles."""
+        pts = np.asarray(x, float)[liquid_free]
+        pts = pts[self.height(pts) > above_spacings * spacing]
+        if len(pts) < 3:
+            return math.nan
+        A = np.c_[pts, np.ones(len(pts))]
+        coef = np.linalg.lstsq(A, -(pts**2).sum(axis=1), rcond=None)[0]
+        c = -0.5 * coef[:2]
+        rho = math.sqrt(max(float(c @ c - coef[2]), 0.0))
+        return math.degrees(_angle(c, rho + 0.5 * spacing, self.point, self.normal))
+
+
+def _unit(v) -> np.ndarray:
+    n = np.linalg.norm(v)
+    return v / n if n > 0 else np.zeros_like(v)
+
+
+def _angle(centre, radius: float, point, normal) -> float:
+    """Angle [rad] in the liquid between a circle (the liquid inside it) and the plane."""
+    return math.acos(float(np.clip(-((centre - point) @ normal) / radius, -1.0, 1.0)))
+
+
+def _centre_of_radius(pts, rho: float, start, iterations: int = 30) -> np.ndarray:
+    """Centre of the circle of radius ``rho`` nearest (least squares) to the points, Gauss-Newton."""
+    c = np.asarray(start, float).copy()
+    for _ in range(iterations):
+        d = pts - c
+        r = np.maximum(np.linalg.norm(d, axis=1), 1e-300)
+        step = np.linalg.lstsq(-d / r[:, None], -(r - rho), rcond=None)[0]
+        c += step
+        if np.linalg.norm(step) < 1e-9 * rho:
+            break
+    return c

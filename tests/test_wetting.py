@@ -1,0 +1,80 @@
+"""Contact angle of the balanced surface force on a fixed flat wall (dropsph.physics.wetting)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from dropsph.capillarity_validation import SPACING, sessile_drop, settled_contact_angle
+from dropsph.isph import FlowModels, FlowSolver
+from dropsph.particles import Particles, Phase
+from dropsph.physics.projection import free_surface
+from dropsph.physics.wetting import Wetting
+
+
+@pytest.mark.parametrize("radius", [10, 16])
+@pytest.mark.parametrize("angle", [60.0, 90.0, 120.0])
+def test_the_cap_angle_of_a_lattice_cap_is_its_construction(radius, angle):
+    s = sessile_drop(radius, angle, angle)
+    pairs = s.pairs()
+    free = free_surface(s.flow_mass / s.p.rho, pairs) & (s.p.phase == Phase.LIQUID)
+    assert abs(s.models.wetting.cap_angle(s.p.x, free, SPACING) - angle) < 2.0
+
+
+def test_the_contact_line_kink_vanishes_on_a_cap_at_the_prescribed_angle_and_has_its_sign_otherwise():
+    from dropsph.physics.capillarity import free_surface_curvature
+    for start, prescribed, sign in ((90.0, 90.0, 0), (90.0, 60.0, -1), (90.0, 120.0, 1)):
+        s = sessile_drop(16, start, prescribed)
+        pairs = s.pairs()
+        liquid = s.p.phase == Phase.LIQUID
+        free = free_surface(s.flow_mass / s.p.rho, pairs) & liquid
+        vol = np.where(liquid, s.flow_mass / s.p.rho, 0.0)
+        kappa, normal = free_surface_curvature(s.p.x, vol, free, pairs)
+        kinked, band = s.models.wetting.contact_line(s.p.x, liquid, free, kappa, normal, SPACING, pairs)
+        assert band.sum() >= 2 and np.all(band <= free)
+        # the kink's angle theta_s - theta_d from each band particle's curvature over the circle's
+        # (the lattice cap's circle of radius about R; n_b band particles share each contact line)
+        n_b = band.sum() / 2
+        turn = np.degrees((kinked[band] - 1.0 / (16 * SPACING)) * n_b * SPACING)
+        if sign == 0:
+            assert np.all(np.abs(turn) < 10.0)  # the local angle of the lattice staircase
+        else:
+            assert np.all(np.sign(turn) == sign) and np.all(np.abs(turn) > 20.0)  # 30 degrees prescribed away
+
+
+def test_the_contact_line_slips_and_the_rest_of_the_wall_does_not():
+    s = sessile_drop(10, 90.0, 90.0)
+    pairs = s.pairs()
+    wall = s.p.phase == Phase.SOLID
+    band = np.zeros(s.p.n, bool)
+    band[np.argmax(np.where(wall, -np.inf, s.p.x[:, 0] - 10 * np.abs(s.p.x[:, 1])))] = True  # the right corner
+    keep = Wetting.slip(pairs, band, wall)
+    cut = ~keep
+    assert np.any(cut)
+    ends = np.unique(np.r_[pairs.i[cut], pairs.j[cut]])
+    assert np.all(np.linalg.norm(s.p.x[ends] - s.p.x[band][0], axis=1) < 4 * pairs.h)  # only near the contact line
+    assert np.all(wall[pairs.i[cut]] ^ wall[pairs.j[cut]])  # only liquid-wall pairs
+
+
+@pytest.mark.parametrize("start, prescribed", [(90.0, 120.0), (70.0, 90.0)])
+def test_a_sessile_drop_settles_at_the_prescribed_angle(start, prescribed):
+    r = settled_contact_angle(10, start, prescribed, capillary_times=10.0)
+    assert abs(r["angle_deg"] - prescribed) < 5.0
+    assert r["rms_speed_over_capillary"] < 0.01
+
+
+def test_contact_angles_outside_0_to_180_degrees_are_refused():
+    for bad in (0.0, 180.0, -5.0, 200.0, math.nan):
+        with pytest.raises(ValueError, match="contact angle"):
+            Wetting(bad)
+
+
+def test_surface_tension_with_solids_needs_a_contact_angle_on_a_fixed_wall():
+    x = np.array([[0.0, 0.0], [SPACING, 0.0], [0.0, -SPACING]])
+    phase = np.array([Phase.LIQUID, Phase.LIQUID, Phase.SOLID], np.int8)
+    p = Particles.from_arrays(x, phase, SPACING, 300.0, 998.0)
+    with pytest.raises(ValueError, match="contact angle"):
+        FlowSolver(p, FlowModels(surface_tension=0.072))
+    with pytest.raises(ValueError, match="contact angle"):  # a wetting model but a solid that moves
+        FlowSolver(p, FlowModels(surface_tension=0.072, wetting=Wetting(60.0)))
+    FlowSolver(p, FlowModels(surface_tension=0.072, wetting=Wetting(60.0)), fixed=phase == Phase.SOLID)
