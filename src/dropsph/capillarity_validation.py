@@ -27,10 +27,12 @@ Liquid drops without gravity or drying, built through :class:`~dropsph.isph.Flow
   within 10 % (capillary-inertial scaling ``t ~ sqrt(rho R^3 / sigma)``).
 
 * **Static contact angle.**  A 2-D drop of the half-disc's area (``R`` = 10 and 16 spacings) on a
-  fixed flat wall of four particle layers, started as a lattice cap at 90° (at 70° or 110° for a
-  prescribed 90°), settles for 10 capillary times at viscosity 0.1 Pa s with the contact angle
+  fixed flat wall of four particle layers, started as a lattice cap (30° from 45°, 60° and 120°
+  from 90°, 90° from 70° at 10 spacings and from 110° at 16, 150° from 135°), settles for 10 capillary times at viscosity 0.1 Pa s with the contact angle
   of :mod:`dropsph.physics.wetting`; its angle (:meth:`~dropsph.physics.wetting.Wetting.cap_angle`)
-  within 5° of the prescribed 30°, 60°, 90°, 120°, 150°, the rms speed reported.
+  within 5° of the prescribed 30°, 60°, 90°, 120°, 150°, the rms speed reported; with half the
+  time step (60° and 120° at 16 spacings) the angle changes by less than 2° and the drop's rms
+  speed stays below 1 % of ``sqrt(sigma / (rho R))``.
 
 Every drop is water-like (998 kg m^-3), spacing 0.25 mm, SI units throughout.
 """
@@ -232,11 +234,20 @@ def capillarity_checks(quick: bool = False) -> tuple[list[dict], dict]:
     reported["square to disc"] = {"time_sigma_s": t1, "time_4sigma_s": t4}
     checks.append(_check("square to disc: |t(sigma) / t(4 sigma) / 2 - 1|", abs(t1 / t4 / 2.0 - 1.0), 0.10))
     for radius, start90 in ((10, 70.0), (16, 110.0)):
-        for angle in (30.0, 60.0, 90.0, 120.0, 150.0):
-            r = settled_contact_angle(radius, start90 if angle == 90.0 else 90.0, angle)
+        for angle, start in ((30.0, 45.0), (60.0, 90.0), (90.0, start90), (120.0, 90.0), (150.0, 135.0)):
+            r = settled_contact_angle(radius, start, angle)
+            r["start_deg"] = start
             reported[f"contact angle {angle:g} R={radius}"] = r
             error = abs(r["angle_deg"] - angle) if math.isfinite(r["angle_deg"]) else math.inf
             checks.append(_check(f"static contact angle {angle:g} deg, 2-D drop R={radius}: |theta - theta_s| (deg)", error, 5.0))
+    for angle in (60.0, 120.0):
+        full = reported[f"contact angle {angle:g} R=16"]
+        half = settled_contact_angle(16, 90.0, angle, dt_fraction=0.5)
+        reported[f"contact angle {angle:g} R=16 half step"] = half
+        checks.append(_check(f"contact angle {angle:g} deg R=16: change (deg) when the time step is halved",
+                             abs(half["angle_deg"] - full["angle_deg"]), 2.0))
+        checks.append(_check(f"contact angle {angle:g} deg R=16, half the step: rms speed / sqrt(sigma/(rho R))",
+                             half["rms_speed_over_capillary"], 0.01))
     return checks, reported
 
 
