@@ -119,7 +119,7 @@ def test_small_drop_relaxes_to_its_laplace_pressure():
     assert r["rms_speed_over_capillary"] < 0.02, r
 
 
-def test_surface_tension_with_suspended_solids_is_refused_until_their_contact_angles_exist():
+def test_surface_tension_with_solids_needs_their_contact_angle_and_2_d():
     from dropsph.particles import Particles, Phase
     from dropsph.isph import FlowSolver
 
@@ -127,9 +127,14 @@ def test_surface_tension_with_suspended_solids_is_refused_until_their_contact_an
     phase = np.where(np.linalg.norm(x, axis=1) < 2 * SPACING, Phase.SOLID, Phase.LIQUID).astype(np.int8)
     p = Particles.from_arrays(x, phase, SPACING, 300.0, DENSITY, body=np.where(phase == Phase.SOLID, 0, -1))
     from dropsph.physics.wetting import Wetting
-    for wetting in (None, Wetting(60.0)):  # a contact angle exists only on a fixed wall
-        with pytest.raises(ValueError, match="solids need a contact angle"):
-            FlowSolver(p, FlowModels(surface_tension=SIGMA, wetting=wetting))
+    with pytest.raises(ValueError, match="solids need a contact angle"):
+        FlowSolver(p, FlowModels(surface_tension=SIGMA))
+    FlowSolver(p, FlowModels(surface_tension=SIGMA, wetting=Wetting(60.0, wall_point=None)))  # a rigid disc
+    x3 = ball(4 * SPACING, SPACING, 3)
+    phase3 = np.where(np.linalg.norm(x3, axis=1) < 2 * SPACING, Phase.SOLID, Phase.LIQUID).astype(np.int8)
+    p3 = Particles.from_arrays(x3, phase3, SPACING, 300.0, DENSITY, body=np.where(phase3 == Phase.SOLID, 0, -1))
+    with pytest.raises(ValueError, match="solids need a contact angle"):  # 3-D contact angles are not modelled
+        FlowSolver(p3, FlowModels(surface_tension=SIGMA, wetting=Wetting(60.0, wall_point=None)))
 
 
 def test_surface_force_adds_no_net_force_to_a_body():

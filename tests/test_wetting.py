@@ -78,3 +78,46 @@ def test_surface_tension_with_solids_needs_a_contact_angle_on_a_fixed_wall():
     with pytest.raises(ValueError, match="contact angle"):  # a wetting model but a solid that moves
         FlowSolver(p, FlowModels(surface_tension=0.072, wetting=Wetting(60.0)))
     FlowSolver(p, FlowModels(surface_tension=0.072, wetting=Wetting(60.0)), fixed=phase == Phase.SOLID)
+
+
+def test_the_angle_and_the_pull_where_a_flat_surface_meets_a_disc():
+    w = Wetting(60.0, wall_point=None)
+    r = 6 * SPACING
+    for depth in (-3.0, 0.0, 2.0):  # disc centre below (+), at and above the flat surface y = 0
+        w.set_discs([[0.0, depth * SPACING]], [r])
+        big = 1e5 * SPACING  # the flat surface as a huge circle, the liquid below
+        centre = np.array([0.0, -big])
+        expected = math.degrees(math.acos(-depth * SPACING / r))
+        assert abs(math.degrees(w._angle(centre, big, 1.0, 0)) - expected) < 0.1
+        point, t = w._disc_line(centre, big, 1.0, 0, np.array([r, 0.0]))
+        assert abs(point[1]) < 1e-3 * SPACING and point[0] > 0
+        assert abs(t[1]) < 1e-3 and t[0] > 0.999  # along the surface, away from the disc
+    w.set_discs([[0.0, 0.0]], [r])
+    w.lines = [(0, np.array([5 * SPACING, 0.0]), np.array([1.0, 0.0]), 0.5),
+               (0, np.array([-5 * SPACING, 0.0]), np.array([-0.6, 0.8]), 0.5)]
+    force, torque = w.disc_forces(0.072)
+    assert np.allclose(force[0], 0.072 * 0.5 * np.array([0.4, 0.8]))
+    assert np.isclose(torque[0], 0.072 * 0.5 * (-5 * SPACING * 0.8 - 0.0), rtol=1e-12)
+    # a concave surface (liquid outside its circle) meeting a disc
+    c1, rho = np.array([0.0, 2 * r]), 1.5 * r
+    point, t = w._disc_line(c1, rho, -1.0, 0, np.array([r, r]))
+    assert abs(np.linalg.norm(point - c1) - rho) < 1e-12 and abs(np.linalg.norm(point) - r) < 1e-12
+    n_liquid = -(point - c1) / rho  # the liquid lies outside this circle: its outward normal points to the centre
+    expected = math.degrees(math.acos(n_liquid @ point / r))
+    assert abs(math.degrees(w._angle(c1, rho, -1.0, 0)) - expected) < 1e-9 and 0 < expected < 90
+    assert abs(t @ n_liquid) < 1e-12 and t @ point > 0
+
+
+def test_a_floating_disc_is_pulled_by_its_contact_lines_and_momentum_is_kept():
+    from dropsph.capillarity_validation import floating_disc_solver
+    s = floating_disc_solver(45.0)
+    pulls = []
+    for _ in range(20):
+        s.step(s.stable_dt())
+        force, _ = s.models.wetting.disc_forces(s.models.surface_tension)
+        pulls.append(force[0])
+        momentum = (s.flow_mass[:, None] * s.p.v).sum(axis=0)
+        assert np.abs(momentum).max() < 1e-9 * (s.flow_mass * np.linalg.norm(s.p.v, axis=1)).sum()
+    pulls = np.array(pulls)
+    assert len(s.models.wetting.lines) >= 2  # a contact line on each side of the disc
+    assert np.abs(pulls[:, 1]).max() < 0.05 * 0.072  # a flat surface pulls sideways, the two sides cancel

@@ -33,6 +33,11 @@ Liquid drops without gravity or drying, built through :class:`~dropsph.isph.Flow
   within 5° of the prescribed 30°, 60°, 90°, 120°, 150°, the rms speed reported; with half the
   time step (60° and 120° at 16 spacings) the angle changes by less than 2° and the drop's rms
   speed stays below 1 % of ``sqrt(sigma / (rho R))``.
+* **Floating disc.**  A neutrally buoyant rigid disc of 6 spacings put with its centre in the flat
+  surface of a liquid layer (60 by 24 spacings, periodic along x, no gravity, 0.1 Pa s) with
+  contact angles 45°, 90°, 135° on it (:func:`floating_disc`, 40 capillary times of the disc): its
+  centre's height above the far interface, averaged over the last quarter, within half a spacing
+  of ``-R cos theta`` (``R`` the disc's surface radius).
 
 Every drop is water-like (998 kg m^-3), spacing 0.25 mm, SI units throughout.
 """
@@ -47,6 +52,7 @@ import numpy as np
 
 from .isph import FlowModels, FlowSolver
 from .lattice import ball, box
+from .neighbours import Boundaries
 from .particles import Particles, Phase
 from .physics.capillarity import capillary_time_step, laplace_time
 from .physics.wetting import Wetting
@@ -197,6 +203,56 @@ def settled_contact_angle(radius_spacings: float, start_deg: float, contact_angl
             "rms_speed_over_capillary": rms / math.sqrt(SIGMA / (DENSITY * radius)), "wall_s": time.perf_counter() - t0}
 
 
+def floating_disc(contact_angle_deg: float, radius_spacings: float = 6.0, capillary_times: float = 40.0,
+                  viscosity: float = 0.1, width_spacings: int = 60, depth_spacings: int = 24) -> dict:
+    """A neutrally buoyant rigid disc of ``radius_spacings`` put with its centre in the flat free
+    surface of a liquid layer (periodic along x, ``width_spacings`` wide and ``depth_spacings``
+    deep, no gravity) with the contact angle ``contact_angle_deg`` on the disc
+    (:class:`~dropsph.physics.wetting.Wetting`), run for ``capillary_times`` of the disc's
+    ``sqrt(rho R^3 / sigma)``.  Returned: the height of the disc's centre above the interface (the
+    median of the free-surface particles more than three disc radii away, plus half a spacing),
+    averaged over the last quarter of the run, its range there, and ``-R cos(theta)`` of the disc's
+    surface radius ``R`` (spacings)."""
+    s = floating_disc_solver(contact_angle_deg, radius_spacings, viscosity, width_spacings, depth_spacings)
+    half = 0.5 * width_spacings * SPACING
+    surface_radius = float(s.disc_radii[0])
+    is_liquid = s.p.phase == Phase.LIQUID
+    t_end = capillary_times * laplace_time(DENSITY, radius_spacings * SPACING, SIGMA)
+    heights = []
+
+    def sample(sv):
+        if sv.t < 0.75 * t_end:
+            return
+        centre = sv.bodies.X[0]
+        dx = (sv.p.x[:, 0] - centre[0] + half) % (2 * half) - half
+        top = sv.last["free"] & is_liquid & (np.abs(dx) > 3 * surface_radius) & (sv.p.x[:, 1] > -0.5 * depth_spacings * SPACING)
+        heights.append((centre[1] - (np.median(sv.p.x[top, 1]) + 0.5 * SPACING)) / SPACING)
+
+    t0 = time.perf_counter()
+    advance(s, t_end, every=sample)
+    return {"height_spacings": float(np.mean(heights)), "range_spacings": float(np.ptp(heights)),
+            "expected_spacings": -surface_radius / SPACING * math.cos(math.radians(contact_angle_deg)),
+            "steps": s.steps, "wall_s": time.perf_counter() - t0}
+
+
+def floating_disc_solver(contact_angle_deg: float, radius_spacings: float = 6.0, viscosity: float = 0.1,
+                         width_spacings: int = 60, depth_spacings: int = 24) -> FlowSolver:
+    """The solver of :func:`floating_disc` at its start."""
+    half = 0.5 * width_spacings * SPACING
+    pts = box((-half, -depth_spacings * SPACING), (half, 0.0), SPACING)
+    pts = pts[pts[:, 0] < half - 1e-12]
+    grid = box((-half, -depth_spacings * SPACING), (half, (radius_spacings + 1) * SPACING), SPACING)
+    disc = grid[np.linalg.norm(grid, axis=1) < radius_spacings * SPACING]
+    liquid = pts[np.linalg.norm(pts, axis=1) >= radius_spacings * SPACING]
+    x = np.r_[liquid, disc]
+    phase = np.r_[np.full(len(liquid), Phase.LIQUID), np.full(len(disc), Phase.SOLID)].astype(np.int8)
+    body = np.r_[np.full(len(liquid), -1), np.zeros(len(disc), int)]
+    p = Particles.from_arrays(x, phase, SPACING, 300.0, DENSITY, body=body)
+    models = FlowModels(density=DENSITY, viscosity=viscosity, surface_tension=SIGMA,
+                        wetting=Wetting(contact_angle_deg, wall_point=None))
+    return FlowSolver(p, models, Boundaries(periodic=((0, -half, half),)))
+
+
 def _check(name, measured, limit, **extra):
     return {"name": name, "measured": float(measured), "limit": float(limit), "passed": bool(measured <= limit), **extra}
 
@@ -240,6 +296,11 @@ def capillarity_checks(quick: bool = False) -> tuple[list[dict], dict]:
             reported[f"contact angle {angle:g} R={radius}"] = r
             error = abs(r["angle_deg"] - angle) if math.isfinite(r["angle_deg"]) else math.inf
             checks.append(_check(f"static contact angle {angle:g} deg, 2-D drop R={radius}: |theta - theta_s| (deg)", error, 5.0))
+    for angle in (45.0, 90.0, 135.0):
+        r = floating_disc(angle)
+        reported[f"floating disc {angle:g}"] = r
+        checks.append(_check(f"floating disc R=6 spacings, {angle:g} deg: |centre height - (-R cos theta)| (spacings)",
+                             abs(r["height_spacings"] - r["expected_spacings"]), 0.5))
     for angle in (60.0, 120.0):
         full = reported[f"contact angle {angle:g} R=16"]
         half = settled_contact_angle(16, 90.0, angle, dt_fraction=0.5)

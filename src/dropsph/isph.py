@@ -61,8 +61,8 @@ class FlowModels:
     ``evaporation``: e.g. :class:`~dropsph.physics.evaporation.ScaledEvaporation`, applied after the
     corrector (None: no drying); ``surface_tension`` N/m of the liquid's free surface as a
     balanced continuum surface force (:mod:`dropsph.physics.capillarity`; 0: none; with solids
-    only on a fixed flat wall with a ``wetting``: :class:`~dropsph.physics.wetting.Wetting`, its
-    contact angle)."""
+    only in 2-D, on a fixed flat wall or rigid discs, with a ``wetting``:
+    :class:`~dropsph.physics.wetting.Wetting`, their contact angle)."""
 
     density: float = 998.0
     viscosity: float = 1e-3
@@ -110,14 +110,17 @@ class FlowSolver:
         self.flow_mass = particles.m.copy()  # kinematic mass (kg, per unit depth in 2-D)
         models.solver.tol = models.tol
         solid = particles.phase == Phase.SOLID
-        if models.surface_tension > 0 and np.any(solid) and (models.wetting is None or np.any(solid & ~self.fixed)
-                                                               or particles.x.shape[1] != 2):
-            raise ValueError("FlowModels.surface_tension: solids need a contact angle, which is modelled only on a fixed "
-                             "flat wall in 2-D (FlowModels.wetting); use the eq-22 pair force (cohesion) for suspensions")
-        self.wall = solid & self.fixed if models.wetting is not None else None
+        if models.surface_tension > 0 and np.any(solid) and (models.wetting is None or particles.x.shape[1] != 2
+                                                               or np.any(solid & ~self.fixed & (particles.body < 0))):
+            raise ValueError("FlowModels.surface_tension: solids need a contact angle, which is modelled in 2-D on a fixed "
+                             "flat wall and on rigid discs (FlowModels.wetting); use the eq-22 pair force (cohesion) otherwise")
+        self.wall = solid if models.wetting is not None else None
         self._band = None
         in_body = particles.body >= 0
         self.bodies = RigidBodies.from_particles(particles.x, particles.m, particles.body) if np.any(in_body) else None
+        if models.wetting is not None and self.bodies is not None:  # each disc's surface half a spacing out
+            reach = np.linalg.norm(self.bodies.offsets, axis=1)
+            self.disc_radii = np.array([reach[k].max() for k in self.bodies.members()]) + 0.5 * particles.spacing
         self.last = {}
         self._pairs_cache = None
         self._acc_cache = None
@@ -205,6 +208,8 @@ class FlowSolver:
             a_s = csf_acceleration(m.surface_tension, kappa, free, self.flow_mass, p.rho, pairs_s, groups, renormal)
             # a wall's particles take the force too: the projection sees the balanced force there
             v_star = v_star + dt * np.where((active if m.wetting is not None else moving)[:, None], a_s, 0.0)
+            if m.wetting is not None and self.bodies is not None:
+                v_star = v_star + dt * self._disc_pull(x_star, active)
         div_star = divergence(v_star, vol, pairs_s)
         rhs = div_star / dt
         if m.relax > 0:
@@ -264,12 +269,37 @@ class FlowSolver:
         self.t += dt
         self.steps += 1
 
+    def _disc_pull(self, x, active) -> np.ndarray:
+        """Accelerations (N, dim) [m s^-2]: the liquid surface's pull on each disc at its contact lines
+        (:meth:`~dropsph.physics.wetting.Wetting.disc_forces`) as the disc's rigid acceleration, its
+        reaction spread over the liquid by mass (momentum conserving)."""
+        force, torque = self.models.wetting.disc_forces(self.models.surface_tension)
+        a = np.zeros_like(x)
+        body, m = self.p.body, self.flow_mass
+        for b, members in enumerate(self.bodies.members()):
+            if not (np.any(force[b]) or torque[b]):
+                continue
+            r = x[members] - self.models.wetting.centres[b]
+            mass, inertia = m[members].sum(), float(np.sum(m[members] * np.sum(r * r, axis=1)))
+            a[members] = force[b] / mass + (torque[b] / inertia) * np.c_[-r[:, 1], r[:, 0]]
+        liquid = active & (body < 0) & ~self.fixed
+        if np.any(liquid):
+            a[liquid] -= force.sum(axis=0) / m[liquid].sum()
+        return a
+
     def _wetting_curvature(self, x, vol, free, active, pairs):
         """The curvature (N,) [1/m] with a contact angle on a fixed wall (:mod:`dropsph.physics.wetting`):
         the liquid's free-surface curvature with the contact-line kink, inside the kernel average,
         the wall the liquid's next to it; the band is kept for the next step's slip."""
         liquid = active & ~self.wall
         lfree = free & liquid
+        if self.bodies is not None:
+            body, m = self.p.body, self.flow_mass
+            inb = body >= 0
+            mass = np.bincount(body[inb], weights=m[inb], minlength=self.bodies.count)
+            centres = np.stack([np.bincount(body[inb], weights=m[inb] * x[inb, a], minlength=self.bodies.count)
+                                for a in range(x.shape[1])], axis=1) / mass[:, None]
+            self.models.wetting.set_discs(centres, self.disc_radii)
         kappa, normal = free_surface_curvature(x, np.where(liquid, vol, 0.0), lfree, pairs)
         kappa, self._band = self.models.wetting.contact_line(x, liquid, lfree, kappa, normal, self.p.spacing, pairs)
         kappa = interior_curvature(kappa, lfree, liquid, pairs)

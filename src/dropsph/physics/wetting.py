@@ -1,4 +1,4 @@
-"""Contact angle of the balanced continuum surface force on a flat solid wall (2-D).
+"""Contact angle of the balanced continuum surface force on a fixed flat wall and on rigid discs (2-D).
 
 With the balanced surface force of :mod:`dropsph.physics.capillarity` and a wall whose particles
 take part in the projection (fixed particles, their surface-force term seen by the projection),
@@ -37,7 +37,16 @@ contact line:
    slip without which a moving contact line is pinned (Huber et al. 2016; Qian, Wang & Sheng
    2003).
 
-The angle of a drop (:func:`cap_angle`) is measured the same way on its cap (the circle fitted to
+On a rigid disc the height is the distance from its surface (the nearest solid surface of each
+particle decides), the fit window at most 1.5 disc radii, and the angle is that between the
+liquid's circle (the liquid inside it for a positive curvature, outside for a negative one) and
+the disc's where they meet.  A free body also takes the liquid surface's pull at its contact
+lines, ``sigma t`` per contact line (``t`` the surface's tangent there, away from the body,
+:meth:`Wetting.disc_forces`): the balanced force gives the surface's tension to the liquid as
+its Laplace pressure only, and the end force of the surface, which a fixed wall absorbs, is what
+moves a floating body (the solid's own surface tensions add no net force to a closed rigid body).
+
+The angle of a drop (:meth:`Wetting.cap_angle`) is measured the same way on its cap (the circle fitted to
 the free-surface particles more than two spacings above the wall).  2-D; SI units (lengths m,
 curvature 1/m, angles in the arguments degrees).
 """
@@ -55,13 +64,14 @@ from ..neighbours import PairList
 
 @dataclass
 class Wetting:
-    """Contact angle ``contact_angle_deg`` (0-180, measured in the liquid) on the flat wall through
-    ``wall_point`` (m) with unit normal ``wall_normal`` pointing into the liquid; the wall's
-    particles (``wall`` mask, set by the solver) are fixed.  Lengths of the contact-line model
-    (module docstring) in spacings."""
+    """Contact angle ``contact_angle_deg`` (0-180, measured in the liquid) on the solids: a fixed
+    flat wall through ``wall_point`` (m) with unit normal ``wall_normal`` pointing into the liquid
+    (``wall_point`` None: no wall), and rigid discs, whose centres and radii the solver sets
+    (:meth:`set_discs`).  Lengths of the contact-line model (module docstring) in spacings; the
+    fit window near a disc is at most ``1.5`` disc radii."""
 
     contact_angle_deg: float
-    wall_point: tuple = (0.0, 0.0)
+    wall_point: tuple | None = (0.0, 0.0)
     wall_normal: tuple = (0.0, 1.0)
     band_spacings: float = 3.0
     band_width_spacings: float = 1.0
@@ -76,48 +86,130 @@ class Wetting:
         if s.shape != (2,) or not np.linalg.norm(s) > 0:
             raise ValueError("wall normal: must be a non-zero 2-D vector")
         self.normal = s / np.linalg.norm(s)
-        self.point = np.asarray(self.wall_point, float)
+        self.point = None if self.wall_point is None else np.asarray(self.wall_point, float)
+        self.centres, self.radii = np.zeros((0, 2)), np.zeros(0)
 
-    def height(self, x) -> np.ndarray:
-        """Distance (N,) [m] of the positions ``x`` above the wall plane."""
-        return (np.asarray(x, float) - self.point) @ self.normal
+    def set_discs(self, centres, radii) -> None:
+        """The rigid discs' centres (B, 2) m and radii (B,) m (solid surface, half a spacing beyond
+        the outer particle centres)."""
+        self.centres, self.radii = np.asarray(centres, float).reshape(-1, 2), np.asarray(radii, float)
+
+    def height(self, x, surface=None) -> np.ndarray:
+        """Distance (N,) [m] of the positions ``x`` from their solid surface: ``surface`` (N,) -1 the
+        wall plane (the default), ``b >= 0`` disc ``b``; inf for other values."""
+        x = np.asarray(x, float)
+        surface = np.full(len(x), -1) if surface is None else np.asarray(surface)
+        out = np.full(len(x), np.inf)
+        wall = surface == -1
+        if self.point is not None and np.any(wall):
+            out[wall] = (x[wall] - self.point) @ self.normal
+        disc = surface >= 0
+        if np.any(disc):
+            out[disc] = np.linalg.norm(x[disc] - self.centres[surface[disc]], axis=1) - self.radii[surface[disc]]
+        return out
+
+    def nearest(self, x) -> tuple[np.ndarray, np.ndarray]:
+        """The nearest solid surface of each position (N,) (-1 the wall, ``b`` disc ``b``) and the
+        distance from it (N,) [m] (negative inside the solid)."""
+        x = np.asarray(x, float)
+        best = np.full(len(x), -1)
+        dist = self.height(x, best) if self.point is not None else np.full(len(x), np.inf)
+        for b in range(len(self.radii)):
+            d = np.linalg.norm(x - self.centres[b], axis=1) - self.radii[b]
+            closer = d < dist
+            best[closer], dist[closer] = b, d[closer]
+        return best, dist
 
     def contact_line(self, x, liquid, free, kappa, normal, spacing: float, pairs: PairList):
         """The free-surface curvature ``kappa`` (N,) [1/m] with the contact-line kink (steps 1-3 of
         the module docstring) and the band (N,) bool; ``normal`` (N, 2) the outward normals."""
         kappa = np.array(kappa, float)
-        band = np.zeros(len(kappa), bool)
+        n = len(kappa)
+        band = np.zeros(n, bool)
         count = np.bincount(pairs.i, weights=liquid[pairs.j].astype(float), minlength=pairs.n)
         cand = np.flatnonzero(free & liquid & (count >= self.min_neighbours))
         if cand.size < 4:
             return kappa, band
-        h = self.height(x[cand])
+        surface, h = self.nearest(x[cand])
         tree = cKDTree(x[cand])
-        near = tree.query_ball_point(x[cand], self.fit_spacings * spacing)
+        radius = np.where(surface >= 0, np.minimum(self.fit_spacings * spacing, 1.5 * self.radii[np.maximum(surface, 0)]
+                                                   if self.radii.size else np.inf), self.fit_spacings * spacing)
+        near = [np.asarray(tree.query_ball_point(x[c], r)) for c, r in zip(cand, radius)]
+        near = [hood[surface[hood] == surface[a]] for a, hood in enumerate(near)]
         width = self.band_width_spacings * spacing
         for a in np.flatnonzero(h < self.band_spacings * spacing):
-            hood = np.asarray(near[a])
-            if h[a] < h[hood].min() + width:
+            if h[a] < h[near[a]].min() + width:
                 band[cand[a]] = True
         theta_s = math.radians(self.contact_angle_deg)
         out = kappa.copy()
+        self.dynamic_angles = {}  # band particle: its dynamic angle [deg] (diagnostics)
+        self.lines = []  # on discs: (disc, contact point, the surface's tangent away from the disc, weight)
         for a in np.flatnonzero(band[cand]):
-            hood = np.asarray(near[a])
+            hood = near[a]
             far = hood[h[hood] > self.far_spacings * spacing]
-            k_local = float(np.median(kappa[cand[far]])) if far.size else float(np.mean(kappa[cand]))
-            rho = max(1.0 / k_local - 0.5 * spacing, spacing) if k_local > 0 else 1e3 * spacing
+            k_local = float(np.median(kappa[cand[far]])) if far.size else float(np.mean(kappa[cand[hood]]))
+            sign = 1.0 if k_local >= 0 else -1.0
+            rho = max(1.0 / max(abs(k_local), 1e-3 / spacing), 2.0 * spacing)  # the surface's circle, at most 1e3 spacings
             pts = x[cand[hood]]
-            start = pts.mean(axis=0) - rho * _unit(normal[cand[hood]].sum(axis=0))
-            c = _centre_of_radius(pts, rho, start)
-            theta_d = _angle(c, rho + 0.5 * spacing, self.point, self.normal)
+            start = pts.mean(axis=0) - sign * rho * _unit(normal[cand[hood]].sum(axis=0))
+            c = _centre_of_radius(pts, rho - sign * 0.5 * spacing, start)
+            theta_d = self._angle(c, rho, sign, int(surface[a]))
+            self.dynamic_angles[int(cand[a])] = math.degrees(theta_d)
             n_band = int(np.count_nonzero(band[cand[hood]]))
-            out[cand[a]] = 1.0 / (rho + 0.5 * spacing) + (theta_s - theta_d) / (n_band * spacing)
+            if surface[a] >= 0:
+                line = self._disc_line(c, rho, sign, int(surface[a]), x[cand[a]])
+                if line is not None:
+                    self.lines.append((int(surface[a]), line[0], line[1], 1.0 / n_band))
+            out[cand[a]] = sign / rho + (theta_s - theta_d) / (n_band * spacing)
         return out, band
+
+    def _angle(self, centre, rho: float, sign: float, surface: int) -> float:
+        """Angle [rad] in the liquid between the liquid's circle (centre, radius ``rho``, the liquid
+        inside for ``sign`` +1 and outside for -1) and the solid surface where they meet."""
+        if surface < 0:
+            cos = -sign * float((centre - self.point) @ self.normal) / rho
+        else:
+            r2 = float(self.radii[surface])
+            d2 = float(np.sum((centre - self.centres[surface]) ** 2))
+            cos = sign * (rho * rho + r2 * r2 - d2) / (2.0 * rho * r2)
+        return math.acos(float(np.clip(cos, -1.0, 1.0)))
+
+    def _disc_line(self, centre, rho: float, sign: float, disc: int, near):
+        """Where the liquid's circle meets disc ``disc`` (the intersection nearer ``near``) and the
+        unit tangent of the liquid surface there pointing away from the disc; None if they do not meet."""
+        c2, r2 = self.centres[disc], float(self.radii[disc])
+        d = c2 - centre
+        dist = float(np.linalg.norm(d))
+        if not abs(rho - r2) < dist < rho + r2:
+            return None
+        along = (dist * dist + rho * rho - r2 * r2) / (2.0 * dist)
+        e = d / dist
+        perp = np.array([-e[1], e[0]]) * math.sqrt(max(rho * rho - along * along, 0.0))
+        points = (centre + along * e + perp, centre + along * e - perp)
+        point = min(points, key=lambda q: float(np.sum((q - near) ** 2)))
+        n1 = sign * (point - centre) / rho
+        t = np.array([-n1[1], n1[0]])
+        if t @ (point - c2) < 0:
+            t = -t
+        return point, t
+
+    def disc_forces(self, sigma: float) -> tuple[np.ndarray, np.ndarray]:
+        """The pull of the liquid surface on each disc at its contact lines, ``sigma t`` per contact
+        line (``t`` the surface's tangent there, away from the disc): forces (B, 2) [N/m] and
+        torques about the centres (B,) [N]."""
+        force = np.zeros((len(self.radii), 2))
+        torque = np.zeros(len(self.radii))
+        for disc, point, t, weight in self.lines:
+            f = sigma * weight * t
+            force[disc] += f
+            r = point - self.centres[disc]
+            torque[disc] += r[0] * f[1] - r[1] * f[0]
+        return force, torque
 
     @staticmethod
     def wall_curvature(kappa, liquid, wall, pairs: PairList, layers: int = 4) -> np.ndarray:
-        """Step 4: ``kappa`` (N,) with the wall particles given the kernel average of the values next
-        to them, ``layers`` passes deep; the rest of the wall the liquid's mean."""
+        """Step 4: ``kappa`` (N,) with the solid (``wall``) particles given the kernel average of the
+        values next to them, ``layers`` passes deep; the rest of the solids the liquid's mean."""
         out = np.array(kappa, float)
         out[wall] = float(np.mean(kappa[liquid])) if np.any(liquid) else 0.0
         known = np.asarray(liquid, bool).copy()
@@ -133,15 +225,16 @@ class Wetting:
     @staticmethod
     def slip(pairs: PairList, band, wall) -> np.ndarray:
         """Step 5: the pairs (nnz,) bool that keep their viscous coupling: all but those joining a
-        wall particle to a band particle or to a liquid particle with a band particle in its support."""
+        solid (``wall``) particle to a band particle or to a liquid particle with a band particle in
+        its support."""
         near = band | (np.bincount(pairs.i, weights=band[pairs.j].astype(float), minlength=pairs.n) > 0)
         near &= ~wall
         return ~((near[pairs.i] & wall[pairs.j]) | (wall[pairs.i] & near[pairs.j]))
 
     def cap_angle(self, x, liquid_free, spacing: float, above_spacings: float = 2.0) -> float:
-        """Contact angle [deg] of a drop: the circle fitted (algebraically) to the free-surface
-        liquid particles more than ``above_spacings`` above the wall, widened by half a spacing,
-        against the wall plane; nan with fewer than 3 such particles."""
+        """Contact angle [deg] of a drop on the wall: the circle fitted (algebraically) to the
+        free-surface liquid particles more than ``above_spacings`` above the wall, widened by half a
+        spacing, against the wall plane; nan with fewer than 3 such particles."""
         pts = np.asarray(x, float)[liquid_free]
         pts = pts[self.height(pts) > above_spacings * spacing]
         if len(pts) < 3:
@@ -150,17 +243,12 @@ class Wetting:
         coef = np.linalg.lstsq(A, -(pts**2).sum(axis=1), rcond=None)[0]
         c = -0.5 * coef[:2]
         rho = math.sqrt(max(float(c @ c - coef[2]), 0.0))
-        return math.degrees(_angle(c, rho + 0.5 * spacing, self.point, self.normal))
+        return math.degrees(self._angle(c, rho + 0.5 * spacing, 1.0, -1))
 
 
 def _unit(v) -> np.ndarray:
     n = np.linalg.norm(v)
     return v / n if n > 0 else np.zeros_like(v)
-
-
-def _angle(centre, radius: float, point, normal) -> float:
-    """Angle [rad] in the liquid between a circle (the liquid inside it) and the plane."""
-    return math.acos(float(np.clip(-((centre - point) @ normal) / radius, -1.0, 1.0)))
 
 
 def _centre_of_radius(pts, rho: float, start, iterations: int = 30) -> np.ndarray:
