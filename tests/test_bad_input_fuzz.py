@@ -154,6 +154,14 @@ def _setup(kind: str, place: Path, finished: Path):
         "droplet dim": (("run", "fig1-d2law", "--quiet", "--set", "geometry.dim=3", "--out", "r"), "geometry.dim"),
         "3-D packing does not fit": (("run", "suspension3d-small-weak", "--quiet", "--set", "random.solid_placement=random",
                                       "--set", "geometry.solid_pitch_spacings=2", "--out", "r"), "random.solid_placement"),
+        "contact angle 180": (("run", "sessile-drop", "--quiet", "--set", "solids.contact_angle_deg=180", "--out", "r"),
+                              "solids.contact_angle_deg"),
+        "contact angle negative": (("run", "sessile-drop", "--quiet", "--set", "solids.contact_angle_deg=-30", "--out", "r"),
+                                   "solids.contact_angle_deg"),
+        "contact angle without a solid": (("run", "capillary-square", "--quiet", "--set", "solids.contact_angle_deg=60",
+                                           "--out", "r"), "solids.contact_angle_deg"),
+        "contact angle for suspension solids": (("run", "suspension-small-weak", "--quiet", "--set",
+                                                 "solids.contact_angle_deg=60", "--out", "r"), "[solids]"),
     }
     return cli[kind]
 
@@ -170,7 +178,8 @@ KINDS = ["t_end inf", "t_end huge", "interval 1e-12", "interval 1e-9", "interval
          "validate suspension bad key", "validate regime bad value", "ensemble members 0", "ensemble seed not whole",
          "ensemble no randomness", "sweep out is a file", "sweep out parent is a file", "sweep out NUL", "transfer acceleration 0.5", "transfer acceleration nan",
          "transfer solid conductivity -1", "drying mode unknown", "scaled case given a gas", "suspension dim 4", "droplet dim", "3-D packing does not fit",
-         "surface tension negative", "surface tension nan", "surface tension on a droplet"]
+         "surface tension negative", "surface tension nan", "surface tension on a droplet", "contact angle 180",
+         "contact angle negative", "contact angle without a solid", "contact angle for suspension solids"]
 
 
 def _state(root: Path) -> dict:

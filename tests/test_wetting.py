@@ -121,3 +121,20 @@ def test_a_floating_disc_is_pulled_by_its_contact_lines_and_momentum_is_kept():
     pulls = np.array(pulls)
     assert len(s.models.wetting.lines) >= 2  # a contact line on each side of the disc
     assert np.abs(pulls[:, 1]).max() < 0.05 * 0.072  # a flat surface pulls sideways, the two sides cancel
+
+
+def test_the_sessile_drop_case_runs_from_the_command_line_and_reports_its_angle(tmp_path, run_cli):
+    import csv
+    import json
+
+    out = tmp_path / "run"
+    r = run_cli("run", "sessile-drop", "--quiet", "--set", "run.t_end_s=0.01", "--set", "run.output_interval_s=0.005",
+                "--set", "solids.contact_angle_deg=120", "--out", out)
+    assert r.returncode == 0, r.stderr
+    for name in ("config.toml", "history.csv", "summary.json", "snapshots.h5", "snapshots.xdmf", "history.png"):
+        assert (out / name).is_file(), name
+    rows = list(csv.DictReader((out / "history.csv").open()))
+    assert len(rows) == 3 and abs(float(rows[0]["contact_angle_deg"]) - 90.0) < 2.0  # starts as the half-disc
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["contact_angle_deg"] == 120.0 and summary["measured_contact_angle_deg"] > float(rows[0]["contact_angle_deg"])
+    assert "contact_angle_deg = 120.0" in (out / "config.toml").read_text()

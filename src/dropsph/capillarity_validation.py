@@ -57,7 +57,7 @@ from .particles import Particles, Phase
 from .physics.capillarity import capillary_time_step, laplace_time
 from .physics.wetting import Wetting
 from .run_folder import write_json
-from .scenarios.capillary_drop import aspect, equivalent_radius, interior_pressure, liquid_drop
+from .scenarios.capillary_drop import aspect, equivalent_radius, interior_pressure, liquid_drop, sessile_drop
 
 SPACING = 0.25e-3  # m
 DENSITY = 998.0  # kg m^-3
@@ -164,28 +164,6 @@ def square_to_disc_time(side_spacings: float, sigma: float, viscosity: float) ->
     while not done and solver.t < 20.0 * t_cap:
         advance(solver, solver.t + 0.05 * t_cap, every=check)
     return done[0] if done else float("nan")
-
-
-def sessile_drop(radius_spacings: float, start_deg: float, contact_angle_deg: float, sigma: float = SIGMA,
-                 viscosity: float = 0.1) -> FlowSolver:
-    """A 2-D drop with the area of a half-disc of ``radius_spacings`` as a lattice cap meeting the
-    wall ``y = 0`` at ``start_deg``, on a fixed wall of four particle layers wide enough for the
-    cap at ``contact_angle_deg`` (:class:`~dropsph.physics.wetting.Wetting`); no gravity."""
-    def cap_radius(deg):
-        t = math.radians(deg)
-        return radius_spacings * math.sqrt((math.pi / 2) / (t - math.sin(t) * math.cos(t)))
-
-    r0 = cap_radius(start_deg)
-    half = int(max(r0, cap_radius(contact_angle_deg) * math.sin(math.radians(min(contact_angle_deg, 90.0)))) + 10)
-    pts = box((-half * SPACING, -4 * SPACING), (half * SPACING, (2 * r0 + 2) * SPACING), SPACING)
-    centre_y = -r0 * SPACING * math.cos(math.radians(start_deg))
-    liquid = (pts[:, 1] > 0) & (np.hypot(pts[:, 0], pts[:, 1] - centre_y) < r0 * SPACING)
-    wall = pts[:, 1] < 0
-    x = np.r_[pts[liquid], pts[wall]]
-    phase = np.r_[np.full(int(liquid.sum()), Phase.LIQUID), np.full(int(wall.sum()), Phase.SOLID)].astype(np.int8)
-    p = Particles.from_arrays(x, phase, SPACING, 300.0, DENSITY)
-    models = FlowModels(density=DENSITY, viscosity=viscosity, surface_tension=sigma, wetting=Wetting(contact_angle_deg))
-    return FlowSolver(p, models, fixed=phase == Phase.SOLID)
 
 
 def settled_contact_angle(radius_spacings: float, start_deg: float, contact_angle_deg: float,

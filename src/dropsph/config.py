@@ -32,7 +32,7 @@ class Geometry(_Section):
     radius_m: float = Field(0.7e-3, gt=0, lt=0.1, description="initial droplet radius, m")
     particles_per_radius: float = Field(10.0, ge=3, le=80, description="droplet resolution, spacings per radius")
     symmetry: Literal["octant", "full"] = Field("octant", description="octant with three mirror planes, or the full sphere")
-    shape: Literal["disc", "sphere", "square"] = Field("disc", description="capillary-drop: the body at the start (2-D disc or square of side 2 radius_m, 3-D sphere)")
+    shape: Literal["disc", "sphere", "square", "sessile"] = Field("disc", description="capillary-drop: the body at the start (2-D disc or square of side 2 radius_m, 3-D sphere, or a 2-D half-disc of radius_m on a fixed flat wall with solids.contact_angle_deg)")
     depth_m: float = Field(10e-3, gt=0, lt=1.0, description="basin depth (adiabatic bottom), m")
     spacing_m: float = Field(0.25e-3, gt=0, lt=0.01, description="particle spacing of a basin or a suspension, m")
     width_spacings: int = Field(4, ge=4, le=64, description="basin column width in spacings (periodic sideways)")
@@ -72,6 +72,12 @@ class Morphology(_Section):
     closing_spacings: float = Field(2.0, ge=0, le=10, description="closing radius of the droplet envelope for the porosity, spacings")
     voxels_per_spacing: int = Field(4, ge=1, le=16, description="voxels per spacing of the porosity image")
     first_period_threshold: float = Field(0.5, gt=0, lt=1, description="the first drying period ends when the drying rate falls below this share of a liquid droplet's")
+
+
+class Solids(_Section):
+    """Wetting of solids by the liquid (dropsph.physics.wetting): 2-D, the capillary-drop's wall."""
+
+    contact_angle_deg: float = Field(90.0, gt=0, lt=180, description="contact angle of the liquid on the solid, measured in the liquid, degrees (capillary-drop with geometry.shape = sessile)")
 
 
 class Crust(_Section):
@@ -193,6 +199,7 @@ class Case(_Section):
     conduction: Conduction = Conduction()
     numerics: Numerics = Numerics()
     reference1d: Reference = Reference()
+    solids: Solids = Solids()
     crust: Crust = Crust()
     porous: Porous = Porous()
     run: Run = Run()

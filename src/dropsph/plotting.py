@@ -292,6 +292,21 @@ def capillary_drop_figure(rows: list[dict], path: Path) -> None:
     plt.close(fig)
 
 
+def sessile_drop_figure(rows: list[dict], prescribed_deg: float, path: Path) -> None:
+    """Sessile drop: its contact angle against the prescribed one, and its rms speed, against time."""
+    t = _col(rows, "t_s")
+    fig, ax = plt.subplots(1, 2, figsize=(9, 3.8))
+    ax[0].plot(t, _col(rows, "contact_angle_deg"), label="drop")
+    ax[0].axhline(prescribed_deg, ls="--", c="k", label="prescribed")
+    ax[0].set(xlabel="time [s]", ylabel="contact angle [deg]")
+    ax[0].legend(fontsize=8)
+    ax[1].semilogy(t[1:], np.maximum(_col(rows, "rms_speed_m_s")[1:], 1e-12))
+    ax[1].set(xlabel="time [s]", ylabel="rms speed [m/s]")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
 def porous_snapshots_figure(snapshots: Path, path: Path, columns: int = 5) -> None:
     """Snapshots of a porous-layer run like the paper's Figure 4: solids red, liquid blue, gas
     small and coloured by its vapour pressure."""

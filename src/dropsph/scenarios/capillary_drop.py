@@ -6,7 +6,10 @@ no gravity, no drying, moved by :class:`~dropsph.isph.FlowSolver` with the balan
 surface force of :mod:`dropsph.physics.capillarity` for ``liquid.surface_tension_N_m`` (default:
 water at ``initial.temperature_K``).  It shows what the capillarity model does with a user's
 surface tension and viscosity; ``dropsph validate capillarity`` measures the same model against
-theory.
+theory.  ``geometry.shape = "sessile"``: a 2-D half-disc of ``radius_m`` on a fixed flat wall of
+four particle layers with the contact angle ``solids.contact_angle_deg`` (:mod:`dropsph.physics.wetting`);
+its rows are those of :class:`SessileDropJob`, its summary adds ``contact_angle_deg`` and
+``measured_contact_angle_deg``.
 
 History rows (``history.csv``): ``rms_speed_m_s`` (relative to the body's mean velocity),
 ``interior_pressure_Pa`` (mean pressure within half the equivalent radius of the centre),
@@ -31,6 +34,7 @@ from ..loop import grown_box
 from ..neighbours import Boundaries
 from ..particles import Particles, Phase
 from ..physics.capillarity import laplace_time
+from ..physics.wetting import Wetting
 from ..properties import water_surface_tension
 from .base import ALL, CaseJob, Scenario, check_radius_spacings
 
@@ -46,6 +50,30 @@ def liquid_drop(x: np.ndarray, sigma: float = 0.072, viscosity: float = 0.05, sp
     boundaries = Boundaries(mirror=tuple((a, 0.0) for a in range(dim))) if mirrored else Boundaries()
     models = FlowModels(density=density, viscosity=viscosity, surface_tension=sigma, cutoff_spacings=cutoff_spacings)
     return FlowSolver(p, models, boundaries)
+
+
+def sessile_drop(radius_spacings: float, start_deg: float, contact_angle_deg: float, sigma: float = 0.072,
+                 viscosity: float = 0.1, spacing: float = 0.25e-3, density: float = 998.0, temperature: float = 300.0,
+                 cutoff_spacings: float = 3.1) -> FlowSolver:
+    """A 2-D drop with the area of a half-disc of ``radius_spacings`` as a lattice cap meeting the
+    wall ``y = 0`` at ``start_deg``, on a fixed wall of four particle layers wide enough for the
+    cap at ``contact_angle_deg`` (:class:`~dropsph.physics.wetting.Wetting`); no gravity.  SI units."""
+    def cap_radius(deg):
+        t = math.radians(deg)
+        return radius_spacings * math.sqrt((math.pi / 2) / (t - math.sin(t) * math.cos(t)))
+
+    r0 = cap_radius(start_deg)
+    half = int(max(r0, cap_radius(contact_angle_deg) * math.sin(math.radians(min(contact_angle_deg, 90.0)))) + 10)
+    pts = box((-half * spacing, -4 * spacing), (half * spacing, (2 * r0 + 2) * spacing), spacing)
+    centre_y = -r0 * spacing * math.cos(math.radians(start_deg))
+    liquid = (pts[:, 1] > 0) & (np.hypot(pts[:, 0], pts[:, 1] - centre_y) < r0 * spacing)
+    wall = pts[:, 1] < 0
+    x = np.r_[pts[liquid], pts[wall]]
+    phase = np.r_[np.full(int(liquid.sum()), Phase.LIQUID), np.full(int(wall.sum()), Phase.SOLID)].astype(np.int8)
+    p = Particles.from_arrays(x, phase, spacing, temperature, density)
+    models = FlowModels(density=density, viscosity=viscosity, surface_tension=sigma, wetting=Wetting(contact_angle_deg),
+                        cutoff_spacings=cutoff_spacings)
+    return FlowSolver(p, models, fixed=phase == Phase.SOLID)
 
 
 def centre(solver: FlowSolver) -> np.ndarray:
@@ -86,6 +114,10 @@ def surface_tension(case: Case) -> float:
 def build_drop(case: Case) -> FlowSolver:
     """The :class:`~dropsph.isph.FlowSolver` of a capillary-drop case."""
     g, f = case.geometry, case.flow
+    if g.shape == "sessile":
+        return sessile_drop(g.radius_m / g.spacing_m, 90.0, case.solids.contact_angle_deg, surface_tension(case),
+                            f.viscosity_Pa_s, g.spacing_m, f.density_kg_m3, case.initial.temperature_K,
+                            case.numerics.cutoff_spacings)
     octant = g.shape == "sphere" and g.symmetry == "octant"
     if g.shape == "square":
         x = box((-g.radius_m, -g.radius_m), (g.radius_m, g.radius_m), g.spacing_m)
@@ -139,18 +171,55 @@ class CapillaryDropJob(CaseJob):
                 "max_radius_m": last["max_radius_m"], "steps": self.model.steps, "particles": self.model.p.n}
 
 
+class SessileDropJob(CapillaryDropJob):
+    """A sessile drop (``geometry.shape = "sessile"``): rows ``t_s``, ``rms_speed_m_s`` (liquid),
+    ``contact_angle_deg`` (the cap's, :meth:`~dropsph.physics.wetting.Wetting.cap_angle`), ``steps``."""
+
+    def __init__(self, case: Case):
+        solver = build_drop(case)
+        CaseJob.__init__(self, case, solver, domain=grown_box(solver.p.x, 20.0))
+        self.sigma = self.model.models.surface_tension
+        self.radius = case.geometry.radius_m
+
+    def observe(self) -> dict:
+        s, p = self.model, self.model.p
+        liquid = p.phase == Phase.LIQUID
+        free = s.last.get("free")
+        angle = s.models.wetting.cap_angle(p.x, free & liquid, p.spacing) if free is not None else 90.0
+        return {"t_s": s.t, "rms_speed_m_s": math.sqrt(float(np.mean(np.sum(p.v[liquid] ** 2, axis=1)))),
+                "contact_angle_deg": angle, "steps": s.steps}
+
+    def summary(self) -> dict:
+        case, last = self.case, self.rows[-1]
+        f = case.flow
+        rho, mu, sigma, radius = f.density_kg_m3, f.viscosity_Pa_s, self.sigma, self.radius
+        return {"case": case.name, "model": case.model, "t_end_s": float(last["t_s"]), "surface_tension_N_m": sigma,
+                "contact_angle_deg": case.solids.contact_angle_deg, "measured_contact_angle_deg": last["contact_angle_deg"],
+                "capillary_time_s": laplace_time(rho, radius, sigma), "ohnesorge_number": mu / math.sqrt(rho * sigma * radius),
+                "rms_speed_over_capillary": last["rms_speed_m_s"] / math.sqrt(sigma / (rho * radius)),
+                "steps": self.model.steps, "particles": self.model.p.n}
+
+
 class CapillaryDrop(Scenario):
     kind = "capillary-drop"
-    description = "free liquid body shaped by its surface tension (2-D disc or square, 3-D sphere)"
+    description = "free liquid body shaped by its surface tension (2-D disc or square, 3-D sphere), or a 2-D sessile drop on a wall"
     reads = {"geometry": {"kind", "radius_m", "spacing_m", "shape", "symmetry"}, "flow": {"density_kg_m3", "viscosity_Pa_s"},
-             "liquid": {"surface_tension_N_m"}, "numerics": ALL}
-    summary_keys = ("surface_tension_N_m", "measured_surface_tension_N_m", "laplace_pressure_Pa", "capillary_time_s",
-                    "ohnesorge_number", "rms_speed_over_capillary", "wall_s")
+             "liquid": {"surface_tension_N_m"}, "solids": {"contact_angle_deg"}, "numerics": ALL}
+    summary_keys = ("surface_tension_N_m", "measured_surface_tension_N_m", "laplace_pressure_Pa", "contact_angle_deg",
+                    "measured_contact_angle_deg", "capillary_time_s", "ohnesorge_number", "rms_speed_over_capillary", "wall_s")
     resolution_key = "geometry.spacing_m"
+
+    def sections_of(self, case):
+        sections = self.sections()
+        return sections if case.geometry.shape == "sessile" else {k: v for k, v in sections.items() if k != "solids"}
 
     def particles(self, case):
         g = case.geometry
         n = g.radius_m / g.spacing_m
+        if g.shape == "sessile":  # the half-disc and its wall (4 layers, the cap's width at a low angle)
+            t = math.radians(min(case.solids.contact_angle_deg, 90.0))
+            base = n * math.sqrt((math.pi / 2) / (t - math.sin(t) * math.cos(t))) * math.sin(t) + 10
+            return 0.5 * math.pi * n * n + 8.0 * max(n, base), 2
         if g.shape == "sphere":
             return 4.0 / 3.0 * math.pi * n**3 / (8.0 if g.symmetry == "octant" else 1.0), 3
         return (4.0 if g.shape == "square" else math.pi) * n * n, 2
@@ -158,14 +227,20 @@ class CapillaryDrop(Scenario):
     def check(self, case):
         super().check(case)
         check_radius_spacings(case, "a capillary drop")
+        if case.geometry.shape != "sessile" and "contact_angle_deg" in case.solids.model_fields_set:
+            raise ValueError("solids.contact_angle_deg: a contact angle needs a solid, geometry.shape = 'sessile' "
+                             f"(got '{case.geometry.shape}')")
 
     def job(self, case):
-        return CapillaryDropJob(case)
+        return SessileDropJob(case) if case.geometry.shape == "sessile" else CapillaryDropJob(case)
 
     def figures(self, case, rows, folder):
-        from ..plotting import capillary_drop_figure
+        from ..plotting import capillary_drop_figure, sessile_drop_figure
 
-        capillary_drop_figure(rows, folder / "history.png")
+        if case.geometry.shape == "sessile":
+            sessile_drop_figure(rows, case.solids.contact_angle_deg, folder / "history.png")
+        else:
+            capillary_drop_figure(rows, folder / "history.png")
 
 
 CAPILLARY_DROP = CapillaryDrop()
