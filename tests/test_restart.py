@@ -313,3 +313,22 @@ def test_a_signal_checkpoints_the_last_step_and_resume_continues_bit_for_bit(tmp
     assert (out / "history.csv").read_text() == (ref / "history.csv").read_text()
     a, b = _final_fields(out), _final_fields(ref)
     assert a.keys() == b.keys() and all(np.array_equal(a[k], b[k]) for k in a)
+
+
+def test_a_killed_sessile_drop_resumes_bit_for_bit(tmp_path, run_cli):
+    """The contact-line band of the wetting model is part of the checkpoint (the next step's slip)."""
+    args = ["sessile-drop", "--quiet", "--set", "run.t_end_s=0.04", "--set", "run.output_interval_s=0.002",
+            "--set", "run.snapshot_every=5", "--set", "run.checkpoint_wall_s=0.05", "--set", "solids.contact_angle_deg=120"]
+    ref = tmp_path / "uninterrupted"
+    r = run_cli("run", *args, "--out", ref)
+    assert r.returncode == 0, r.stderr
+    history = (ref / "history.csv").read_text()
+    out = tmp_path / "killed"
+    at = _kill_at(args, out, (len(history.splitlines()) - 1) // 2, 0.1)
+    assert at >= 1
+    r = run_cli("run", "--resume", out)
+    assert r.returncode == 0, r.stderr
+    assert (out / "history.csv").read_text() == history
+    final, resumed = _final_fields(ref), _final_fields(out)
+    for k in final:
+        assert np.array_equal(resumed[k], final[k]), k

@@ -9,6 +9,8 @@ One step of :meth:`FlowSolver.step`, in this fixed order (Shao & Lo 2003; Koshiz
    free surface; by default the exact discrete projection ``D G p = -D v*/dt``) solved by sparse
    LU or AMG-preconditioned CG; with a surface tension the free-surface rows of ``G`` and of the
    surface force are renormalised (one-sided supports) and the PPE is solved as non-symmetric;
+   with a contact angle (:mod:`dropsph.physics.wetting`) the curvature has the contact-line kink,
+   the solids take the force too, and rigid discs the liquid surface's pull at their contact lines;
 4. corrector ``v^{n+1} = v* - dt grad p / rho`` (eq 19), ``x^{n+1} = x^n + dt (v^n + v^{n+1})/2``,
    plus optional particle shifting (:mod:`dropsph.physics.shifting`) of liquid particles;
 5. rigid bodies: each body's particles take the body's rigid velocity (momentum conserving) and
@@ -288,9 +290,10 @@ class FlowSolver:
         return a
 
     def _wetting_curvature(self, x, vol, free, active, pairs):
-        """The curvature (N,) [1/m] with a contact angle on a fixed wall (:mod:`dropsph.physics.wetting`):
-        the liquid's free-surface curvature with the contact-line kink, inside the kernel average,
-        the wall the liquid's next to it; the band is kept for the next step's slip."""
+        """The curvature (N,) [1/m] with a contact angle on the solids, a fixed wall and rigid discs
+        (:mod:`dropsph.physics.wetting`): the liquid's free-surface curvature with the contact-line
+        kink, inside the kernel average, the solids the liquid's next to them; the band is kept for
+        the next step's slip (and checkpointed with the solver)."""
         liquid = active & ~self.wall
         lfree = free & liquid
         if self.bodies is not None:

@@ -89,6 +89,11 @@ class Wetting:
         self.point = None if self.wall_point is None else np.asarray(self.wall_point, float)
         self.centres, self.radii = np.zeros((0, 2)), np.zeros(0)
 
+    def __getstate__(self):
+        """Checkpoint state: the settings and the discs, not the last step's contact lines and
+        dynamic angles (each step computes them before it uses them)."""
+        return {k: v for k, v in self.__dict__.items() if k not in ("dynamic_angles", "lines")}
+
     def set_discs(self, centres, radii) -> None:
         """The rigid discs' centres (B, 2) m and radii (B,) m (solid surface, half a spacing beyond
         the outer particle centres)."""
