@@ -84,7 +84,7 @@ def _setup(kind: str, place: Path, finished: Path):
         (place / "sweep.toml").mkdir()
         return ("sweep", "sweep.toml"), "sweep.toml"
     if kind in ("sweep out is a file", "sweep out parent is a file", "sweep out NUL"):
-        (place / "s.toml").write_text('base = "suspension-small-weak"\n[grid]\n"flow.liquid_solid" = [0.9, 1.2]\n')
+        (place / "s.toml").write_text('base = "suspension-small-weak"\n[grid]\n"solids.contact_angle_deg" = [85.2, 66.1]\n')
         (place / "file").write_text("x")
         out = {"sweep out is a file": "file", "sweep out parent is a file": "file/s", "sweep out NUL": "s\0x"}[kind]
         return ("sweep", "s.toml", "--out", out), "--out"
@@ -124,6 +124,7 @@ def _setup(kind: str, place: Path, finished: Path):
         "calibrate slab nan": (("calibrate", "--slab", "nan"), "--slab"),
         "calibrate slab huge": (("calibrate", "--slab", "100000"), "--slab"),
         "calibrate s nan": (("calibrate", "--s", "nan"), "--s"),
+        "calibrate seeds -1": (("calibrate", "--contact-angle", "0.9", "--seeds", "-1"), "--seeds"),
         "validate resolutions abc": (("validate", "fig1", "--resolutions", "abc", "--out", "v"), "--resolutions"),
         "validate resolutions nan": (("validate", "fig1", "--resolutions", "nan", "--out", "v"), "--resolutions"),
         "validate capillarity set": (("validate", "capillarity", "--set", "flow.relax=0", "--out", "v"), "--set"),
@@ -160,8 +161,12 @@ def _setup(kind: str, place: Path, finished: Path):
                                    "solids.contact_angle_deg"),
         "contact angle without a solid": (("run", "capillary-square", "--quiet", "--set", "solids.contact_angle_deg=60",
                                            "--out", "r"), "solids.contact_angle_deg"),
-        "contact angle for suspension solids": (("run", "suspension-small-weak", "--quiet", "--set",
-                                                 "solids.contact_angle_deg=60", "--out", "r"), "[solids]"),
+        "contact angle beyond the pair force": (("run", "suspension-small-weak", "--quiet", "--set",
+                                                 "solids.contact_angle_deg=60", "--out", "r"), "solids.contact_angle_deg"),
+        "suspension sigma and strength": (("run", "suspension-small-weak", "--quiet", "--set", "flow.cohesion_m_s2=2",
+                                           "--out", "r"), "liquid.surface_tension_N_m"),
+        "suspension angle and factor": (("run", "suspension-small-weak", "--quiet", "--set", "flow.liquid_solid=1.2",
+                                         "--out", "r"), "solids.contact_angle_deg"),
     }
     return cli[kind]
 
@@ -172,14 +177,15 @@ KINDS = ["t_end inf", "t_end huge", "interval 1e-12", "interval 1e-9", "interval
          "case binary", "case /dev/zero", "NUL in path", "NUL in out", "rve is a folder", "out parent is a file",
          "sweep is a folder", "figure damaged history", "figure summary not an object", "compare summary not an object",
          "figure out is a folder", "figure renamed fields", "figure other version", "rve radius 0", "rve cell 10 m",
-         "rve huge box", "calibrate spacing 0", "calibrate slab nan", "calibrate slab huge", "calibrate s nan",
+         "rve huge box", "calibrate spacing 0", "calibrate slab nan", "calibrate slab huge", "calibrate s nan", "calibrate seeds -1",
          "validate resolutions abc", "validate resolutions nan", "validate capillarity set", "validate unknown",
          "validate members 0", "validate members x", "validate regime members 1", "validate fig1 members",
          "validate suspension bad key", "validate regime bad value", "ensemble members 0", "ensemble seed not whole",
          "ensemble no randomness", "sweep out is a file", "sweep out parent is a file", "sweep out NUL", "transfer acceleration 0.5", "transfer acceleration nan",
          "transfer solid conductivity -1", "drying mode unknown", "scaled case given a gas", "suspension dim 4", "droplet dim", "3-D packing does not fit",
          "surface tension negative", "surface tension nan", "surface tension on a droplet", "contact angle 180",
-         "contact angle negative", "contact angle without a solid", "contact angle for suspension solids"]
+         "contact angle negative", "contact angle without a solid", "contact angle beyond the pair force",
+         "suspension sigma and strength", "suspension angle and factor"]
 
 
 def _state(root: Path) -> dict:

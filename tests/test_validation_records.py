@@ -29,10 +29,12 @@ def test_a_numerical_failure_fails_with_its_reason():
     assert not check["passed"] and check["reason"].startswith("t = 1.81 s")
 
 
-def test_the_perturbation_is_a_tenth_of_a_percent_of_the_weak_factor():
+def test_the_perturbation_is_a_tenth_of_a_percent_of_the_weak_contact_angle():
+    from dropsph.scenarios import load_case
+
     case, key, value = PERTURBED
-    assert (case, key) == ("suspension-small-weak", "flow.liquid_solid")
-    assert abs(value / 0.9 - 1.001) < 1e-12
+    assert (case, key) == ("suspension-small-weak", "solids.contact_angle_deg")
+    assert abs(value / load_case(case).solids.contact_angle_deg - 1.001) < 1e-12
 
 
 def test_check_lines_show_the_number_or_the_reason():

@@ -28,7 +28,14 @@ factors, and asks that this parameterisation "be validated intensely".  Three me
   number densities, Young's law with ``sigma_SV ~ s_SS``, ``sigma_LV ~ s_LL`` and
   ``sigma_SL ~ s_SS + s_LL - 2 s_LS`` predicts ``cos theta = 2 f_LS - 1`` (reported beside it).
 
-2-D, SI units: ``s`` [m s^-2], ``sigma`` [N m^-1] (force per unit depth per unit length).
+Inputs in physical units (the suspension's ``liquid.surface_tension_N_m`` and
+``solids.contact_angle_deg``) are mapped to ``s`` and the liquid-solid factor by these
+measurements, made once and kept here: :func:`pair_strength` by the relaxed slabs
+(:data:`PAIR_TENSION_PER_S`), :func:`liquid_solid_factor` by the sessile drops
+(:data:`PAIR_CONTACT_ANGLES`).
+
+2-D unless ``dim`` says otherwise, SI units: ``s`` [m s^-2], ``sigma`` [N m^-1] (in 2-D force
+per unit depth per unit length).
 """
 
 from __future__ import annotations
@@ -88,7 +95,7 @@ class _Sampled(Job):
     def after_step(self):
         s = self.model
         if self.wrap is not None:
-            s.p.x[:, 0] = np.mod(s.p.x[:, 0], self.wrap)  # back into the periodic cell
+            s.p.x[:, :-1] = np.mod(s.p.x[:, :-1], self.wrap)  # back into the periodic cell (all but the last axis)
         if s.t >= self.next:
             self.samples.append(self.sample(s))
             if self.every > 0:
@@ -119,25 +126,26 @@ class SlabResult:
 def relaxed_surface_tension(s: float, width_spacings: int = 16, thickness_spacings: int = 24, spacing: float = 0.25e-3,
                             density: float = 998.0, viscosity: float = 1e-3, settle_s: float = 0.3,
                             average_s: float = 0.3, dt_max: float | None = None,
-                            cutoff_spacings: float = 3.1) -> SlabResult:
+                            cutoff_spacings: float = 3.1, dim: int = 2) -> SlabResult:
     """Mechanical surface tension [N/m] of a relaxed, periodic liquid slab for the pair strength
-    ``s`` [m s^-2] (2-D; see the module docstring).  ``dt_max`` [s] defaults to
-    ``2.5e-4 / sqrt(s / 1 m s^-2)``; times in s."""
+    ``s`` [m s^-2] (see the module docstring; ``dim`` 2: periodic along x, 3: along x and y, the
+    normal the last axis).  ``dt_max`` [s] defaults to ``2.5e-4 / sqrt(s / 1 m s^-2)``; times in s."""
     if not (s > 0 and width_spacings >= 4 and thickness_spacings >= 4):
         raise ValueError("s must be > 0 and the slab at least 4 x 4 spacings")
     dt_max = 2.5e-4 / np.sqrt(s) if dt_max is None else dt_max
     L = width_spacings * spacing
-    x = box((0.0, 0.0), (L, thickness_spacings * spacing), spacing)
+    x = box((0.0,) * dim, (L,) * (dim - 1) + (thickness_spacings * spacing,), spacing)
     p = Particles.from_arrays(x, Phase.LIQUID, spacing, 300.0, density)
+    periodic = tuple((a, 0.0, L) for a in range(dim - 1))
     solver = FlowSolver(p, FlowModels(density=density, viscosity=viscosity, cohesion=strength_table(s),
-                                      cutoff_spacings=cutoff_spacings), Boundaries(periodic=((0, 0.0, L),)))
+                                      cutoff_spacings=cutoff_spacings), Boundaries(periodic=periodic))
     cutoff = cutoff_spacings * spacing
     samples = _sampled(solver, settle_s + average_s, dt_max, settle_s,
                        lambda sv: _slab_tension(sv.p.x, sv.p.v, sv.pairs(), spacing, cutoff, s, density, L), wrap=L)
     sig = np.array(samples)
     blocks = np.array([b.mean() for b in np.array_split(sig, 10) if b.size])
     error = float(blocks.std(ddof=1) / np.sqrt(blocks.size)) if blocks.size > 1 else float("nan")
-    return SlabResult(float(sig.mean()), error, flat_surface_tension(s, spacing, cutoff_spacings, density), p.n,
+    return SlabResult(float(sig.mean()), error, flat_surface_tension(s, spacing, cutoff_spacings, density, dim=dim), p.n,
                       len(samples), float(dt_max))
 
 
@@ -243,18 +251,22 @@ def _angle_on_slab(solver: FlowSolver, spacing: float):
 
 def contact_angle(liquid_solid: float, s: float = 1.0, radius_spacings: float = 10.0, spacing: float = 0.25e-3,
                   density: float = 998.0, viscosity: float = 1e-3, settle_s: float = 0.6, average_s: float = 0.6,
-                  dt_max: float = 2e-3, sample_every_s: float = 0.02) -> ContactAngleResult:
+                  dt_max: float = 2e-3, sample_every_s: float = 0.02, seed: int | None = None) -> ContactAngleResult:
     """Contact angle [deg] of a sessile liquid drop on a solid slab for the liquid-solid factor.
 
     The slab (four particle layers, eight drop radii wide) is one free rigid body, like the
     suspended solids of a suspension run (it moves and turns under the liquid's forces; total
     momentum is conserved).  The drop starts as a half disc; after ``settle_s`` the angle of a
-    circle fitted to its free surface is sampled every ``sample_every_s`` for ``average_s``."""
+    circle fitted to its free surface is sampled every ``sample_every_s`` for ``average_s``.
+    ``seed``: one member of an ensemble of such drops, each liquid particle displaced at random
+    within +-0.1 spacing along each axis (None: the lattice)."""
     R0 = radius_spacings * spacing
     half = 4.0 * R0
     slab = box((-half, -4 * spacing), (half, 0.0), spacing)
     drop = ball(R0, spacing, 2)
     drop = drop[drop[:, 1] > 0]
+    if seed is not None:
+        drop = drop + np.random.default_rng(seed).uniform(-0.1 * spacing, 0.1 * spacing, drop.shape)
     x = np.vstack([slab, drop])
     phase = np.concatenate([np.full(len(slab), Phase.SOLID), np.full(len(drop), Phase.LIQUID)]).astype(np.int8)
     p = Particles.from_arrays(x, phase, spacing, 300.0, density, body=np.where(phase == Phase.SOLID, 0, -1))
@@ -269,3 +281,66 @@ def contact_angle(liquid_solid: float, s: float = 1.0, radius_spacings: float = 
     young = np.degrees(np.arccos(np.clip(2.0 * liquid_solid - 1.0, -1.0, 1.0)))
     spread = float(np.std(angles, ddof=1)) if len(angles) > 1 else float("nan")
     return ContactAngleResult(float(np.mean(angles)), float(young), fit[1], fit[2], fit[3], spread, len(angles))
+
+
+#: Numerics of the stored calibrations: spacing [m], density [kg m^-3], cut-off [spacings].
+PAIR_REFERENCE = (0.25e-3, 998.0, 3.1)
+
+#: Surface tension of the pair force per unit strength [N m^-1 per m s^-2] at
+#: :data:`PAIR_REFERENCE` with water's viscosity and steps of at most 0.25 ms: the mean of relaxed
+#: periodic slabs (:func:`relaxed_surface_tension`; ``dropsph calibrate --slab``), by dimension.
+#: 2-D: slabs 8, 16, 32 spacings wide give 2.8836, 2.8856, 2.8841e-4 (docs/method.md); 3-D: a
+#: slab of 8 x 8 x 12 spacings, 7.580e-4 (standard error 3.4e-6; its lattice 7.283e-4).
+PAIR_TENSION_PER_S = {2: 2.884e-4, 3: 7.580e-4}
+
+#: Contact angle [deg] of the pair force's liquid on a slab of solid particles, by liquid-solid
+#: factor: the mean over four seeded sessile drops of 20 spacings radius (the suspension droplets'
+#: radius) at s = 1 m s^-2, each averaged over 1.2 s after 0.6 s of settling (:func:`contact_angle`,
+#: ``average_s=1.2``, ``seed`` 1-4), 2-D.  Standard errors of the means 0.9-2.3 deg; above a factor
+#: of 1.1 the angle hardly falls (docs/method.md).
+PAIR_CONTACT_ANGLES = ((0.5, 133.3), (0.7, 107.9), (0.9, 85.2), (1.1, 66.8), (1.2, 66.1), (1.3, 63.5), (1.5, 61.9))
+
+
+def pair_tension(s: float, spacing: float, density: float, cutoff_spacings: float, dim: int = 2) -> float:
+    """Surface tension [N/m] of the pair strength ``s`` [m s^-2] (liquid-liquid factor 1):
+    :data:`PAIR_TENSION_PER_S` scaled by the flat lattice's tension (:func:`flat_surface_tension`),
+    which carries the dependence on the spacing, the density and the cut-off (``sigma ~ rho s l0^2``
+    at a fixed cut-off in spacings); at :data:`PAIR_REFERENCE` the stored value itself."""
+    per_s = PAIR_TENSION_PER_S.get(dim)
+    if per_s is None:
+        raise ValueError(f"the pair force's surface tension is not calibrated in {dim}-D")
+    l0, rho, cut = PAIR_REFERENCE
+    scale = (flat_surface_tension(1.0, spacing, cutoff_spacings, density, dim=dim)
+             / flat_surface_tension(1.0, l0, cut, rho, dim=dim))
+    return s * per_s * scale
+
+
+def pair_strength(sigma: float, spacing: float, density: float, cutoff_spacings: float, dim: int = 2) -> float:
+    """The pair strength ``s`` [m s^-2] whose surface tension (:func:`pair_tension`) is ``sigma`` [N/m]."""
+    return sigma / pair_tension(1.0, spacing, density, cutoff_spacings, dim)
+
+
+def _angle_table():
+    f = np.array([a for a, _ in PAIR_CONTACT_ANGLES], float)
+    theta = np.array([b for _, b in PAIR_CONTACT_ANGLES], float)
+    return f, theta
+
+
+def pair_contact_angle(liquid_solid: float) -> float:
+    """Contact angle [deg] of the liquid-solid factor by :data:`PAIR_CONTACT_ANGLES` (linear
+    between its factors; NaN outside them)."""
+    f, theta = _angle_table()
+    if not f[0] <= liquid_solid <= f[-1]:
+        return float("nan")
+    return float(np.interp(liquid_solid, f, theta))
+
+
+def liquid_solid_factor(contact_angle_deg: float) -> float:
+    """The liquid-solid factor whose contact angle (:data:`PAIR_CONTACT_ANGLES`, linear between
+    its angles) is ``contact_angle_deg``; ValueError outside the angles the pair force reaches."""
+    f, theta = _angle_table()
+    lo, hi = theta[-1], theta[0]
+    if not lo <= contact_angle_deg <= hi:
+        raise ValueError(f"the pair force's contact angles span {lo:g}-{hi:g} deg (liquid-solid factors "
+                         f"{f[-1]:g}-{f[0]:g}, calibrated on a flat slab)")
+    return float(np.interp(contact_angle_deg, theta[::-1], f[::-1]))

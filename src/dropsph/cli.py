@@ -263,6 +263,9 @@ def main(argv=None) -> int:
     p.add_argument("--laplace", help="disc radii in spacings for the Laplace-pressure measurement, e.g. 8,12,16")
     p.add_argument("--average", type=float, default=0.15, help="averaging time of the Laplace measurement, s")
     p.add_argument("--contact-angle", help="liquid-solid factors for sessile-drop contact angles, e.g. 0.5,0.9")
+    p.add_argument("--seeds", type=int, default=0,
+                   help="with --contact-angle: this many seeded drops per factor by the protocol of the stored "
+                        "calibration (20 spacings, 1.2 s average), their mean beside the stored angle (0: one lattice drop)")
     p.set_defaults(func=commands.cmd_calibrate)
     p = sub.add_parser("movie", help="render a run's snapshots to MP4 (GIF where no encoder is present)")
     p.add_argument("run", help="run folder")

@@ -96,7 +96,10 @@ def _redraw(folders) -> int:
 
 
 def cmd_calibrate(args) -> int:
-    from .calibrate import contact_angle, flat_surface_tension, laplace_surface_tension, relaxed_surface_tension
+    import numpy as np
+
+    from .calibrate import (contact_angle, flat_surface_tension, laplace_surface_tension, pair_contact_angle,
+                            relaxed_surface_tension)
 
     within("--s", args.s, 0.0, 1e4, "m/s^2")
     within("--spacing", args.spacing, 0.0, 0.01, "m")
@@ -104,6 +107,7 @@ def cmd_calibrate(args) -> int:
     slabs = [whole("--slab", w, 4, 64) for w in floats(args.slab, "--slab")]
     discs = [within("--laplace", r, 3.0, 64.0, "spacings") for r in floats(args.laplace, "--laplace")]
     factors = [within("--contact-angle", f, 0.0, 10.0, "") for f in floats(args.contact_angle, "--contact-angle")]
+    seeds = whole("--seeds", args.seeds, 0, 64)
     sigma = flat_surface_tension(args.s, args.spacing)
     print(f"pair strength s = {args.s:g} m/s^2, spacing {args.spacing:g} m, cut-off 3.1 spacings")
     print(f"flat-surface tension (Kirkwood-Buff, lattice)   {sigma:.6g} N/m")
@@ -116,7 +120,12 @@ def cmd_calibrate(args) -> int:
         print(f"Laplace disc R = {r:g} spacings ({res.particles} particles): p_in = {res.pressure_Pa:.4g} Pa "
               f"(spread {res.pressure_spread_Pa:.3g} Pa), sigma = p R = {res.sigma_N_m:.4g} "
               f"± {res.sigma_error_N_m:.2g} N/m")
-    for f in factors:
+    for f in factors if seeds else ():
+        angles = [contact_angle(f, args.s, 20.0, args.spacing, average_s=1.2, seed=k).angle_deg for k in range(1, seeds + 1)]
+        error = float(np.std(angles, ddof=1) / np.sqrt(seeds)) if seeds > 1 else float("nan")
+        print(f"contact angle, liquid-solid factor {f:g}, {seeds} drops of 20 spacings: {np.mean(angles):.1f} "
+              f"± {error:.1f} deg ({', '.join(f'{a:.1f}' for a in angles)}); stored {pair_contact_angle(f):.1f} deg")
+    for f in factors if not seeds else ():
         res = contact_angle(f, args.s, spacing=args.spacing)
         print(f"contact angle, liquid-solid factor {f:g}: {res.angle_deg:.1f} deg (spread {res.angle_spread_deg:.1f} deg "
               f"over {res.samples} samples; Young estimate 2f-1: {res.young_deg:.1f} deg)")

@@ -47,8 +47,8 @@ class Flow(_Section):
 
     density_kg_m3: float = Field(998.0, gt=0, description="liquid (and solid) density, kg/m^3")
     viscosity_Pa_s: float = Field(1e-3, gt=0, le=10, description="liquid dynamic viscosity, Pa s")
-    cohesion_m_s2: float = Field(1.0, ge=0, le=1e4, description="strength s of the pair force (eq 22) as an acceleration, m/s^2; `dropsph calibrate` gives its surface tension")
-    liquid_solid: float = Field(1.2, ge=0, le=10, description="liquid-solid factor of s (wetting)")
+    cohesion_m_s2: float = Field(1.0, ge=0, le=1e4, description="strength s of the pair force (eq 22) as an acceleration, m/s^2, instead of liquid.surface_tension_N_m (which maps to it); `dropsph calibrate` gives its surface tension")
+    liquid_solid: float = Field(1.2, ge=0, le=10, description="liquid-solid factor of s (wetting), instead of solids.contact_angle_deg (which maps to it)")
     solid_solid: float = Field(1.0, ge=0, le=10, description="solid-solid factor of s")
     liquid_liquid: float = Field(1.0, ge=0, le=10, description="liquid-liquid factor of s")
     shifting: float = Field(0.0, ge=0, le=10, description="particle shifting coefficient (Lind et al. 2012), 0 = off")
@@ -75,9 +75,9 @@ class Morphology(_Section):
 
 
 class Solids(_Section):
-    """Wetting of solids by the liquid (dropsph.physics.wetting): 2-D, the capillary-drop's wall."""
+    """Wetting of solids by the liquid: the capillary-drop's wall (dropsph.physics.wetting) or a suspension's solids (the pair force's calibration), 2-D."""
 
-    contact_angle_deg: float = Field(90.0, gt=0, lt=180, description="contact angle of the liquid on the solid, measured in the liquid, degrees (capillary-drop with geometry.shape = sessile)")
+    contact_angle_deg: float = Field(90.0, gt=0, lt=180, description="contact angle of the liquid on the solid, measured in the liquid, degrees (capillary-drop with geometry.shape = sessile; suspension: sets flow.liquid_solid by the pair force's flat-slab calibration)")
 
 
 class Crust(_Section):
@@ -145,7 +145,7 @@ class VapourPressure(_Section):
 
 class Liquid(_Section):
     reference_temperature_K: Optional[float] = Field(None, gt=0, description="temperature of the constant liquid properties, K; default: mean of initial and gas temperature")
-    surface_tension_N_m: Optional[float] = Field(None, gt=0, le=1.0, description="surface tension of the liquid against its gas, N/m (capillary-drop); default: water at initial.temperature_K (CoolProp)")
+    surface_tension_N_m: Optional[float] = Field(None, gt=0, le=1.0, description="surface tension of the liquid against its gas, N/m (capillary-drop; suspension: sets flow.cohesion_m_s2 by the pair force's relaxed-slab calibration); default: water at initial.temperature_K (CoolProp)")
 
 
 class Conduction(_Section):

@@ -20,7 +20,7 @@ got there.  The claims, all distinct (none implied by another):
   :data:`CRUST_STAGE` above the strong case's).
 
 Robustness: every member of every ensemble, and ``suspension-small-weak`` on its lattice with
-``flow.liquid_solid`` changed by 0.1 % (:data:`PERTURBED`), finishes its 2 s without a numerical
+``solids.contact_angle_deg`` changed by 0.1 % (:data:`PERTURBED`), finishes its 2 s without a numerical
 failure or a condensed particle leaving the droplet.
 """
 
@@ -29,16 +29,17 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+from .calibrate import pair_tension
 from .config import overrides_of, resolve
 from .ensemble import member_cases, prepare, run_ensembles, stage_rows
 from .run_folder import write_json
 from .scenarios import builtin_case, case_toml, with_overrides
-from .scenarios.suspension import capillarity_summary
+from .scenarios.suspension_capillarity import capillarity_summary
 from .statistics import describe, excludes_zero, welch
 
 SUSPENSION = ("suspension-large-strong", "suspension-large-weak", "suspension-small-strong", "suspension-small-weak")
 CONTROL = ("suspension-control", "suspension-large-strong", ('name="suspension-control"', "geometry.solids=false"))
-PERTURBED = ("suspension-small-weak", "flow.liquid_solid", 0.9 * 1.001)  # a 0.1 % change of one input
+PERTURBED = ("suspension-small-weak", "solids.contact_angle_deg", 85.2 * 1.001)  # a 0.1 % change of one input
 JITTER_SPACINGS = 0.05
 FALLING_STAGE = 0.4  # every run reaches it within its 2 s (the four end at 28-37 % of their liquid)
 CRUST_STAGE = 0.5
@@ -201,14 +202,16 @@ def regime_claims(strong: dict, weak: dict, label: str) -> list[dict]:
 
 def regime_cases(case: str, regime: tuple[float, float], overrides: dict):
     """The overrides (dotted keys) of ``case`` (with ``overrides``) in ``regime`` = (pair strength
-    s [m s^-2], drying rate [spacings per second]): ``flow.cohesion_m_s2`` and
-    ``drying.layers_per_s`` set, and the run's end and output interval stretched by the case's
+    s [m s^-2], drying rate [spacings per second]): ``liquid.surface_tension_N_m`` (the tension of
+    ``s``, :func:`~dropsph.calibrate.pair_tension`) and ``drying.layers_per_s`` set, and the run's end and output interval stretched by the case's
     rate over the regime's, so that every regime dries the same amount of liquid through the same
     number of output rows."""
     s, layers = regime
     base = with_overrides(resolve(case), overrides)
     stretch = base.drying.layers_per_s / float(layers)
-    sets = {**overrides, "flow.cohesion_m_s2": float(s), "drying.layers_per_s": float(layers)}
+    g = base.geometry
+    sigma = pair_tension(float(s), g.spacing_m, base.flow.density_kg_m3, base.numerics.cutoff_spacings, g.dim)
+    sets = {**overrides, "liquid.surface_tension_N_m": sigma * base.flow.liquid_liquid, "drying.layers_per_s": float(layers)}
     if stretch != 1.0:
         sets["run.t_end_s"] = base.run.t_end_s * stretch
         sets["run.output_interval_s"] = base.run.output_interval_s * stretch
@@ -218,7 +221,7 @@ def regime_cases(case: str, regime: tuple[float, float], overrides: dict):
 def validate_regime(out: str | Path, members: int = 8, workers: int = 2, scheduler: str | None = None, overrides=(),
                     regimes=REGIMES, reuse: str | Path | None = None, log=print) -> dict:
     """The strong/weak comparison of the large solids at several ratios of the capillary time to
-    the drying time.  Each regime is (pair strength ``flow.cohesion_m_s2``, drying rate
+    the drying time.  Each regime is (pair strength ``s``, drying rate
     ``drying.layers_per_s``) (:func:`regime_cases`): a slower drying at the paper's pair force
     lowers the ratio as 1/rate; a larger strength (all the phase factors scale with it, so the
     wetting stays and the surface tension grows with it) lowers it as s^-1/2.  Each case is an

@@ -7,11 +7,11 @@ of runs::
     [set]                                  # applied to every run
     "run.t_end_s" = 0.5
     [grid]                                 # every combination, in this order
-    "flow.liquid_solid" = [0.5, 1.2]
+    "solids.contact_angle_deg" = [120.0, 70.0]
     "geometry.solid_pitch_spacings" = [6.0, 7.0, 8.0]
     # or, instead of [grid]:  [[runs]] tables of key = value
     [figure]                               # optional
-    x = "flow.liquid_solid"
+    x = "solids.contact_angle_deg"
     y = ["porosity", "mean_cluster_size"]
 
 Every run's case is validated before anything is written (a bad value names the run and the

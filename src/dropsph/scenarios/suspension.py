@@ -3,7 +3,8 @@
 A disc of liquid particles on a square lattice (spacing ``l0``) with solid discs of a given
 diameter placed on a coarser square lattice (pitch) inside it; each solid disc is one rigid body
 of the same density as the liquid.  Cohesion and wetting by the pair force of eq 22 with strength
-``s`` [m s^-2] and the phase-pair factors; drying with the paper's scaling (``layers`` particle
+``s`` [m s^-2] and the phase-pair factors, given as a surface tension and a contact angle
+(:mod:`~dropsph.scenarios.suspension_capillarity`) or as ``s`` and the factors; drying with the paper's scaling (``layers`` particle
 layers per second from a flat surface); moving particles by :class:`~dropsph.isph.FlowSolver`.
 ``geometry.solids = false`` leaves the solids out (the liquid disc: the drying-rate control).
 Seeded random initial states (``[random]``, what the members of an ensemble vary): the solid
@@ -29,7 +30,8 @@ end (:func:`~dropsph.morphology.radial_structure`, :func:`~dropsph.morphology.co
 share within half the radius), ``core_void_fraction``, ``coordination_number`` (mean number
 of solids each solid touches), ``shrinkage`` (the envelope's equivalent radius over the
 start's), ``radial_solid_fraction`` (per spacing-wide shell, ``r_over_R``); and the capillarity
-against the drying (:func:`capillarity_summary`): ``surface_tension_N_m``, ``drying_velocity_m_s``,
+against the drying (:func:`~dropsph.scenarios.suspension_capillarity.capillarity_summary`):
+``surface_tension_N_m``, ``pair_strength_m_s2``, ``liquid_solid_factor``, ``contact_angle_deg``, ``drying_velocity_m_s``,
 ``capillary_number`` (``mu U / sigma``), ``capillary_time_s`` (``sqrt(rho R^3 / sigma)``) and
 ``capillary_over_drying_time`` (over ``R / U``), and the same with water's surface tension
 (``water_...``).
@@ -46,11 +48,11 @@ from ..loop import grown_box
 from ..morphology import (coordination_numbers, detached_particles, equivalent_radius, pore_structure, radial_structure,
                           solid_clusters, surface_solid_fraction)
 from ..particles import Particles, Phase
-from ..physics.capillarity import capillary_numbers
 from ..physics.evaporation import ScaledEvaporation, scaled_flux
 from ..physics.pairwise import strength_table
 from ..physics.surface import surface_areas
 from .base import ALL, CaseJob, Scenario, check_radius_spacings
+from .suspension_capillarity import capillarity_sections, capillarity_summary, check_capillarity, pair_parameters
 from .suspension_drying import (TRANSFER_SECTIONS, check_drying, drying_sections, transfer_evaporation, transfer_headline,
                                 transfer_state)
 
@@ -172,9 +174,10 @@ def build_suspension(case: Case) -> FlowSolver:
     the drying law of :mod:`~dropsph.scenarios.suspension_drying`, the particles at the initial temperature)."""
     g, f, r = case.geometry, case.flow, case.random
     transfer = case.drying.mode == "transfer"
+    cohesion, liquid_solid = pair_parameters(case)
     solver = suspension_droplet(
         radius_spacings=g.radius_m / g.spacing_m, spacing=g.spacing_m, solid_diameter_spacings=g.solid_diameter_spacings,
-        solid_pitch_spacings=g.solid_pitch_spacings, cohesion=f.cohesion_m_s2, liquid_solid=f.liquid_solid,
+        solid_pitch_spacings=g.solid_pitch_spacings, cohesion=cohesion, liquid_solid=liquid_solid,
         solid_solid=f.solid_solid, liquid_liquid=f.liquid_liquid, density=f.density_kg_m3, viscosity=f.viscosity_Pa_s,
         layers_per_s=0.0 if transfer else case.drying.layers_per_s, shifting=f.shifting, relax=f.relax,
         cutoff_spacings=case.numerics.cutoff_spacings, solids=g.solids, placement=r.solid_placement,
@@ -192,30 +195,6 @@ def outline_areas(solver: FlowSolver) -> np.ndarray:
     area, _ = surface_areas(p.x, solver.flow_mass / p.rho, p.condensed, solver.pairs(), p.spacing,
                             solver.models.cutoff_spacings)
     return area
-
-
-def capillarity_summary(case: Case) -> dict:
-    """Capillarity of the run against its drying (:func:`~dropsph.physics.capillarity.capillary_numbers`)
-    for the model's surface tension and, beside it, water's at the initial temperature, at the
-    drying velocity of the scaled flux (``layers_per_s`` spacings per second) and the initial
-    radius.  The model's surface tension is the eq-22 pair force's Kirkwood-Buff tension of a
-    flat lattice surface (:func:`~dropsph.calibrate.flat_surface_tension`, liquid-liquid factor
-    times ``s``); relaxed surfaces measure about 17 % more (docs/method.md)."""
-    from ..calibrate import flat_surface_tension
-    from ..properties import water_surface_tension
-
-    g, f = case.geometry, case.flow
-    velocity = case.drying.layers_per_s * g.spacing_m
-    sigma = flat_surface_tension(f.cohesion_m_s2 * f.liquid_liquid, g.spacing_m, case.numerics.cutoff_spacings, f.density_kg_m3,
-                                 dim=g.dim)
-    water = water_surface_tension(case.initial.temperature_K)
-    out = {"surface_tension_N_m": sigma, "water_surface_tension_N_m": water, "drying_velocity_m_s": velocity}
-    for prefix, value in (("", sigma), ("water_", water)):
-        numbers = capillary_numbers(value, f.viscosity_Pa_s, f.density_kg_m3, g.radius_m, velocity) if value > 0 else {}
-        out[prefix + "capillary_number"] = numbers.get("capillary_number", float("nan"))
-        out[prefix + "capillary_time_s"] = numbers.get("capillary_time_s", float("nan"))
-        out[prefix + "capillary_over_drying_time"] = numbers.get("capillary_over_drying_time", float("nan"))
-    return out
 
 
 def first_period_end(t, normalised_rate, threshold: float) -> float:
@@ -357,7 +336,8 @@ class Suspension(Scenario):
     reads = {"geometry": {"kind", "radius_m", "spacing_m", "solid_diameter_spacings", "solid_pitch_spacings", "solids",
                           "dim"},
              "flow": ALL, "drying": ALL, "morphology": ALL, "random": ALL, "numerics": ALL,
-             **{section: ALL for section in TRANSFER_SECTIONS}, "liquid": {"reference_temperature_K"}, "reference1d": ALL}
+             **{section: ALL for section in TRANSFER_SECTIONS}, "liquid": {"reference_temperature_K", "surface_tension_N_m"},
+             "solids": {"contact_angle_deg"}, "reference1d": ALL}
     summary_keys = MORPHOLOGY_KEYS + ("heatup_time_s", "evaporation_constant_m2_s", "wet_bulb_temperature_K", "wall_s")
     products = ("snapshots.png",)
     resolution_key = "geometry.spacing_m"
@@ -371,6 +351,7 @@ class Suspension(Scenario):
         super().check(case)
         check_radius_spacings(case, "a suspension")
         check_drying(case)
+        check_capillarity(case)
         g = case.geometry
         if g.solid_pitch_spacings < g.solid_diameter_spacings:
             raise ValueError("geometry.solid_pitch_spacings: must be at least geometry.solid_diameter_spacings")
@@ -379,7 +360,7 @@ class Suspension(Scenario):
                           np.random.default_rng(case.random.seed), g.dim)
 
     def sections_of(self, case):
-        return drying_sections(self.sections(), case)
+        return capillarity_sections(drying_sections(self.sections(), case), case)
 
     def random_inputs(self, case):
         r = case.random

@@ -1,0 +1,122 @@
+"""Capillarity of a suspension case: its surface tension and contact angle in physical units,
+mapped to the eq-22 pair force, and its capillary numbers against the drying.
+
+Inputs (one of each pair; the physical one is the case file's):
+
+* ``liquid.surface_tension_N_m`` [N/m] sets the pair strength ``s`` [m s^-2] by the pair force's
+  relaxed-slab calibration (:func:`~dropsph.calibrate.pair_strength`; divided by
+  ``flow.liquid_liquid``), or ``flow.cohesion_m_s2`` sets ``s`` itself; with neither, the
+  surface tension of water at ``initial.temperature_K``.
+* ``solids.contact_angle_deg`` [deg] sets the liquid-solid factor by the pair force's
+  sessile-drop calibration (:func:`~dropsph.calibrate.liquid_solid_factor`, measured in 2-D; a
+  3-D case takes the factor of the 2-D angle, its own angle not measured), or
+  ``flow.liquid_solid`` sets the factor itself (default 1.2).
+
+The contact angle is the one the pair force makes on a flat slab of solid particles with a drop
+of 20 spacings radius; the suspended solids (2-4 spacings across) are smaller than the meniscus
+it describes, so it names the strength of wetting in the units of a measurement, not a
+resolved contact line (docs/method.md).
+"""
+
+from __future__ import annotations
+
+from ..config import Case
+from ..physics.capillarity import capillary_numbers
+from ..properties import water_surface_tension
+
+
+def _given(section, key: str) -> bool:
+    return key in section.model_fields_set
+
+
+def check_capillarity(case: Case) -> None:
+    """Refuse both inputs of a pair and inputs the calibrations do not reach."""
+    from ..calibrate import liquid_solid_factor
+
+    f = case.flow
+    if _given(f, "cohesion_m_s2") and case.liquid.surface_tension_N_m is not None:
+        raise ValueError("liquid.surface_tension_N_m: give it or flow.cohesion_m_s2 (the pair strength it maps to), "
+                         "not both")
+    if _given(case.solids, "contact_angle_deg"):
+        if _given(f, "liquid_solid"):
+            raise ValueError("solids.contact_angle_deg: give it or flow.liquid_solid (the factor it maps to), not both")
+        try:
+            liquid_solid_factor(case.solids.contact_angle_deg)
+        except ValueError as err:
+            raise ValueError(f"solids.contact_angle_deg: {err}") from None
+    s, _ = pair_parameters(case)
+    if not 0.0 <= s <= 1e4:
+        raise ValueError(f"liquid.surface_tension_N_m: maps to a pair strength of {s:.4g} m/s^2, outside 0-1e4")
+
+
+def surface_tension(case: Case) -> float:
+    """The suspension's surface tension [N/m]: ``liquid.surface_tension_N_m``, the relaxed-slab
+    tension of ``flow.cohesion_m_s2`` times ``flow.liquid_liquid``, or water's."""
+    from ..calibrate import pair_tension
+
+    f, g = case.flow, case.geometry
+    if case.liquid.surface_tension_N_m is not None:
+        return float(case.liquid.surface_tension_N_m)
+    if _given(f, "cohesion_m_s2"):
+        return pair_tension(f.cohesion_m_s2 * f.liquid_liquid, g.spacing_m, f.density_kg_m3,
+                            case.numerics.cutoff_spacings, g.dim)
+    return water_surface_tension(case.initial.temperature_K)
+
+
+def pair_parameters(case: Case) -> tuple[float, float]:
+    """The pair strength ``s`` [m s^-2] and the liquid-solid factor of the case (module docstring)."""
+    from ..calibrate import liquid_solid_factor, pair_strength
+
+    f, g = case.flow, case.geometry
+    if _given(f, "cohesion_m_s2") or f.liquid_liquid == 0.0:
+        s = f.cohesion_m_s2
+    else:
+        s = pair_strength(surface_tension(case), g.spacing_m, f.density_kg_m3, case.numerics.cutoff_spacings,
+                          g.dim) / f.liquid_liquid
+    factor = (liquid_solid_factor(case.solids.contact_angle_deg) if _given(case.solids, "contact_angle_deg")
+              else f.liquid_solid)
+    return float(s), float(factor)
+
+
+def capillarity_sections(sections: dict, case: Case) -> dict:
+    """The suspension's ``sections`` with only the capillarity inputs ``case`` gives (so that its
+    ``config.toml`` reads back to the same pair force): ``flow.cohesion_m_s2`` when given,
+    ``flow.liquid_solid`` unless a contact angle is, ``solids`` only with a contact angle."""
+    out = dict(sections)
+    drop = set()
+    if not _given(case.flow, "cohesion_m_s2"):
+        drop.add("cohesion_m_s2")
+    if _given(case.solids, "contact_angle_deg"):
+        drop.add("liquid_solid")
+    else:
+        out.pop("solids", None)
+    flow = out["flow"]
+    keys = set(type(case.flow).model_fields) if not isinstance(flow, set) else flow
+    out["flow"] = keys - drop
+    out["liquid"] = set(out.get("liquid", set())) | {"surface_tension_N_m"}
+    return out
+
+
+def capillarity_summary(case: Case) -> dict:
+    """Capillarity of the run against its drying (:func:`~dropsph.physics.capillarity.capillary_numbers`)
+    for the model's surface tension (:func:`surface_tension`) and, beside it, water's at the initial
+    temperature, at the drying velocity of the scaled flux (``layers_per_s`` spacings per second)
+    and the initial radius; the pair force's strength and liquid-solid factor and, in 2-D, the
+    contact angle of that factor (:func:`~dropsph.calibrate.pair_contact_angle`; NaN in 3-D, where
+    it is not measured)."""
+    from ..calibrate import pair_contact_angle
+
+    g, f = case.geometry, case.flow
+    velocity = case.drying.layers_per_s * g.spacing_m
+    sigma = surface_tension(case)
+    s, factor = pair_parameters(case)
+    water = water_surface_tension(case.initial.temperature_K)
+    out = {"surface_tension_N_m": sigma, "water_surface_tension_N_m": water, "drying_velocity_m_s": velocity,
+           "pair_strength_m_s2": s, "liquid_solid_factor": factor,
+           "contact_angle_deg": pair_contact_angle(factor) if g.dim == 2 else float("nan")}
+    for prefix, value in (("", sigma), ("water_", water)):
+        numbers = capillary_numbers(value, f.viscosity_Pa_s, f.density_kg_m3, g.radius_m, velocity) if value > 0 else {}
+        out[prefix + "capillary_number"] = numbers.get("capillary_number", float("nan"))
+        out[prefix + "capillary_time_s"] = numbers.get("capillary_time_s", float("nan"))
+        out[prefix + "capillary_over_drying_time"] = numbers.get("capillary_over_drying_time", float("nan"))
+    return out

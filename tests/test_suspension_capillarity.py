@@ -1,0 +1,101 @@
+"""A suspension's surface tension and contact angle in physical units, mapped to the eq-22 pair
+force by its calibrations (dropsph.calibrate, dropsph.scenarios.suspension_capillarity)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from dropsph.calibrate import (PAIR_CONTACT_ANGLES, PAIR_REFERENCE, PAIR_TENSION_PER_S, flat_surface_tension,
+                               liquid_solid_factor, pair_contact_angle, pair_strength, pair_tension)
+from dropsph.config import CaseError
+from dropsph.properties import water_surface_tension
+from dropsph.scenarios import case_data, load_case, validate
+from dropsph.scenarios.suspension_capillarity import capillarity_summary, pair_parameters
+
+L0, RHO, CUT = PAIR_REFERENCE
+PAPER = {"suspension-large-strong": 1.2, "suspension-large-weak": 0.9, "suspension-small-strong": 1.5,
+         "suspension-small-weak": 0.9}
+
+
+def test_the_stored_tension_is_the_reference_and_scales_with_the_lattice():
+    assert pair_strength(PAIR_TENSION_PER_S[2], L0, RHO, CUT) == 1.0  # exactly: the paper's cases keep s = 1
+    assert pair_tension(3.0, L0, RHO, CUT) == pytest.approx(3.0 * PAIR_TENSION_PER_S[2], rel=1e-15)
+    # sigma ~ rho s l0^2 at a fixed cut-off in spacings; the cut-off itself changes the lattice sum
+    assert pair_tension(1.0, 2 * L0, RHO, CUT) == pytest.approx(4.0 * PAIR_TENSION_PER_S[2], rel=1e-12)
+    assert pair_tension(1.0, L0, 0.5 * RHO, CUT) == pytest.approx(0.5 * PAIR_TENSION_PER_S[2], rel=1e-12)
+    ratio = flat_surface_tension(1.0, L0, 2.5, RHO) / flat_surface_tension(1.0, L0, CUT, RHO)
+    assert pair_tension(1.0, L0, RHO, 2.5) == pytest.approx(ratio * PAIR_TENSION_PER_S[2], rel=1e-12)
+    assert ratio != pytest.approx(1.0, abs=0.05)
+
+
+def test_the_contact_angle_table_falls_with_the_factor_and_inverts():
+    f = np.array([a for a, _ in PAIR_CONTACT_ANGLES])
+    theta = np.array([b for _, b in PAIR_CONTACT_ANGLES])
+    assert len(f) >= 5 and np.all(np.diff(f) > 0) and np.all(np.diff(theta) < 0)
+    for factor, angle in PAIR_CONTACT_ANGLES:  # the stored angles give back their factors exactly
+        assert liquid_solid_factor(angle) == factor and pair_contact_angle(factor) == angle
+    mid = 0.5 * (theta[1] + theta[2])
+    assert f[1] < liquid_solid_factor(mid) < f[2]
+    assert pair_contact_angle(liquid_solid_factor(mid)) == pytest.approx(mid, abs=1e-12)
+    with pytest.raises(ValueError, match="contact angles span"):
+        liquid_solid_factor(theta[0] + 1.0)
+    assert math.isnan(pair_contact_angle(f[-1] + 0.1))
+
+
+@pytest.mark.parametrize("name", sorted(PAPER))
+def test_the_paper_cases_are_given_in_sigma_and_theta_and_keep_their_pair_force(name):
+    case = load_case(name)
+    assert case.liquid.surface_tension_N_m is not None and "contact_angle_deg" in case.solids.model_fields_set
+    assert "cohesion_m_s2" not in case.flow.model_fields_set and "liquid_solid" not in case.flow.model_fields_set
+    assert pair_parameters(case) == (1.0, PAPER[name])
+    again = validate(case_data(case))  # config.toml reads back to the same pair force
+    assert pair_parameters(again) == (1.0, PAPER[name]) and case_data(again) == case_data(case)
+    summary = capillarity_summary(case)
+    assert summary["surface_tension_N_m"] == case.liquid.surface_tension_N_m
+    assert summary["contact_angle_deg"] == case.solids.contact_angle_deg
+    assert summary["capillary_number"] == pytest.approx(
+        case.flow.viscosity_Pa_s * case.drying.layers_per_s * case.geometry.spacing_m / case.liquid.surface_tension_N_m)
+
+
+def test_the_model_keys_still_set_the_pair_force_and_read_back():
+    data = case_data(load_case("suspension-small-weak"))
+    data["liquid"].pop("surface_tension_N_m")
+    data.pop("solids")
+    data["flow"].update(cohesion_m_s2=2.0, liquid_solid=1.1)
+    case = validate(data)
+    assert pair_parameters(case) == (2.0, 1.1)
+    assert capillarity_summary(case)["surface_tension_N_m"] == pytest.approx(2.0 * PAIR_TENSION_PER_S[2], rel=1e-15)
+    again = validate(case_data(case))
+    assert pair_parameters(again) == (2.0, 1.1) and again.liquid.surface_tension_N_m is None
+
+
+def test_without_either_input_the_liquid_is_water():
+    data = case_data(load_case("suspension-small-weak"))
+    data["liquid"].pop("surface_tension_N_m")
+    case = validate(data)
+    s, _ = pair_parameters(case)
+    assert s == pytest.approx(water_surface_tension(case.initial.temperature_K) / PAIR_TENSION_PER_S[2], rel=1e-12)
+    assert pair_parameters(validate(case_data(case)))[0] == s  # and stays water when read back
+
+
+@pytest.mark.parametrize("sets, key", [
+    ({"flow.cohesion_m_s2": 1.0}, "liquid.surface_tension_N_m"),
+    ({"flow.liquid_solid": 0.9}, "solids.contact_angle_deg"),
+    ({"solids.contact_angle_deg": 179.0}, "solids.contact_angle_deg"),
+    ({"solids.contact_angle_deg": 10.0}, "solids.contact_angle_deg"),
+    ({"liquid.surface_tension_N_m": 1.0, "geometry.spacing_m": 0.1e-3}, "liquid.surface_tension_N_m"),
+])
+def test_conflicting_or_unreachable_inputs_are_refused(sets, key):
+    with pytest.raises(CaseError, match=key.replace(".", r"\.")):
+        load_case("suspension-small-weak", sets)
+
+
+def test_in_3d_the_angle_takes_the_2d_factor_and_the_tension_the_3d_slab():
+    case = load_case("suspension-small-weak", {"geometry.dim": 3})
+    s, factor = pair_parameters(case)
+    assert factor == 0.9 and s == pytest.approx(PAIR_TENSION_PER_S[2] / PAIR_TENSION_PER_S[3], rel=1e-12)
+    summary = capillarity_summary(case)
+    assert math.isnan(summary["contact_angle_deg"]) and summary["surface_tension_N_m"] == PAIR_TENSION_PER_S[2]
+    with pytest.raises(CaseError, match=r"solids\.contact_angle_deg: give it or flow\.liquid_solid"):
+        load_case("suspension3d-small-weak", {"solids.contact_angle_deg": 80.0})
