@@ -422,3 +422,17 @@ def test_the_3d_droplet_projects_matrix_free_to_the_solver_tolerance(monkeypatch
     # a preconditioner that is no use (a diagonal with a zero)
     monkeypatch.setattr(ExactOperator, "diagonal", lambda self: np.zeros(self.shape[0]))
     assert projected(lambda x: 1e-3 * np.stack([np.sin(k * x[:, 1]), 0 * x[:, 0], 0 * x[:, 0]], 1)).used.startswith("amg")
+
+
+def test_a_tiny_step_does_not_kick_a_liquid_at_rest():
+    """The density-invariant source corrects a fraction of the density error per step, with a
+    velocity that grows as 1/dt; below RELAX_MIN_STEP its weight falls with the step.  Without that a
+    step of 1e-13 s raised the largest speed of this disc from 0.014 to 2e7 m/s."""
+    from dropsph.scenarios.suspension import suspension_droplet
+
+    s = suspension_droplet(10, L0, 4, 7, relax=0.05, layers_per_s=0.0, solids=False)
+    for _ in range(20):
+        s.step(min(5e-3, s.stable_dt()))
+    before = float(np.abs(s.p.v).max())
+    s.step(1e-13)
+    assert float(np.abs(s.p.v).max()) < 1.5 * before

@@ -48,11 +48,22 @@ from .physics.rigid import RigidBodies
 from .physics.shifting import shifting_displacement
 
 
+#: Steps [s] below which the density-invariant source's weight falls in proportion to the step: its
+#: correction velocity is ``relax * (density error) * l0 / dt``, and with a fixed weight a tiny step
+#: (the remainder of a step cut at an output time, 1e-13 s) threw a 2-D droplet at rest apart (rms
+#: speed 492 m/s).  Below the steps of the built-in cases (0.7-5 ms), whose runs it leaves unchanged;
+#: a run with shorter steps (a strong pair force) relaxes its density error at the rate
+#: ``relax / RELAX_MIN_STEP``.
+RELAX_MIN_STEP = 2.5e-4
+
+
 @dataclass
 class FlowModels:
     """Flow settings: ``density`` kg m^-dim (rest density of the liquid), ``viscosity`` Pa s,
     ``body_force`` (dim,) m s^-2, ``cohesion`` phase-pair strength table m s^-2 (eq 22) or None,
-    ``cutoff_spacings``, ``relax`` weight of the density-invariant source, ``free_surface_threshold``
+    ``cutoff_spacings``, ``relax`` weight of the density-invariant source (the fraction of the
+    density error it corrects per step; for steps below :data:`RELAX_MIN_STEP` scaled down with the
+    step, so that its velocity, which grows as 1/dt, stays bounded), ``free_surface_threshold``
     (fraction of ``dim`` for ``div r``), ``tol``: relative residual of an iterative PPE solve
     (:class:`~dropsph.physics.projection.PressureSolver`; for the exact projection the divergence
     left after it relative to the predictor's; the direct solve, taken for small systems, is
@@ -216,7 +227,9 @@ class FlowSolver:
         rhs = div_star / dt
         if m.relax > 0:
             rho_star = density_summation(self.flow_mass, pairs_s)
-            rhs = rhs + m.relax * (p.rho - rho_star) / (p.rho * dt * dt)
+            # the fraction relax of the density error per step, at most at the rate relax / RELAX_MIN_STEP
+            weight = m.relax * min(1.0, dt / RELAX_MIN_STEP)
+            rhs = rhs + weight * (p.rho - rho_star) / (p.rho * dt * dt)
         if m.ppe not in ("exact", "shao-lo"):
             raise ValueError(f"ppe must be 'exact' or 'shao-lo', got {m.ppe!r}")
         b = np.where(free, 0.0, -vol * rhs)
