@@ -85,6 +85,7 @@ def test_without_either_input_the_liquid_is_water():
     ({"solids.contact_angle_deg": 179.0}, "solids.contact_angle_deg"),
     ({"solids.contact_angle_deg": 10.0}, "solids.contact_angle_deg"),
     ({"liquid.surface_tension_N_m": 1.0, "geometry.spacing_m": 0.1e-3}, "liquid.surface_tension_N_m"),
+    ({"flow.liquid_liquid": 0.0}, "liquid.surface_tension_N_m"),
 ])
 def test_conflicting_or_unreachable_inputs_are_refused(sets, key):
     with pytest.raises(CaseError, match=key.replace(".", r"\.")):

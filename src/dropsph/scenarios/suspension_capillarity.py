@@ -37,6 +37,9 @@ def check_capillarity(case: Case) -> None:
     if _given(f, "cohesion_m_s2") and case.liquid.surface_tension_N_m is not None:
         raise ValueError("liquid.surface_tension_N_m: give it or flow.cohesion_m_s2 (the pair strength it maps to), "
                          "not both")
+    if case.liquid.surface_tension_N_m is not None and f.liquid_liquid == 0.0:
+        raise ValueError("liquid.surface_tension_N_m: needs flow.liquid_liquid > 0 (the pair force's liquid-liquid "
+                         "factor carries the tension)")
     if _given(case.solids, "contact_angle_deg"):
         if _given(f, "liquid_solid"):
             raise ValueError("solids.contact_angle_deg: give it or flow.liquid_solid (the factor it maps to), not both")
