@@ -120,12 +120,14 @@ def cmd_calibrate(args) -> int:
         print(f"Laplace disc R = {r:g} spacings ({res.particles} particles): p_in = {res.pressure_Pa:.4g} Pa "
               f"(spread {res.pressure_spread_Pa:.3g} Pa), sigma = p R = {res.sigma_N_m:.4g} "
               f"± {res.sigma_error_N_m:.2g} N/m")
-    for f in factors if seeds else ():
-        angles = [contact_angle(f, args.s, 20.0, args.spacing, average_s=1.2, seed=k).angle_deg for k in range(1, seeds + 1)]
-        error = float(np.std(angles, ddof=1) / np.sqrt(seeds)) if seeds > 1 else float("nan")
-        print(f"contact angle, liquid-solid factor {f:g}, {seeds} drops of 20 spacings: {np.mean(angles):.1f} "
-              f"± {error:.1f} deg ({', '.join(f'{a:.1f}' for a in angles)}); stored {pair_contact_angle(f):.1f} deg")
-    for f in factors if not seeds else ():
+    for f in factors:
+        if seeds:
+            angles = [contact_angle(f, args.s, 20.0, args.spacing, average_s=1.2, seed=k).angle_deg
+                      for k in range(1, seeds + 1)]
+            error = float(np.std(angles, ddof=1) / np.sqrt(seeds)) if seeds > 1 else float("nan")
+            print(f"contact angle, liquid-solid factor {f:g}, {seeds} drops of 20 spacings: {np.mean(angles):.1f} "
+                  f"± {error:.1f} deg ({', '.join(f'{a:.1f}' for a in angles)}); stored {pair_contact_angle(f):.1f} deg")
+            continue
         res = contact_angle(f, args.s, spacing=args.spacing)
         print(f"contact angle, liquid-solid factor {f:g}: {res.angle_deg:.1f} deg (spread {res.angle_spread_deg:.1f} deg "
               f"over {res.samples} samples; Young estimate 2f-1: {res.young_deg:.1f} deg)")

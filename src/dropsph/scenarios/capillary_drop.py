@@ -35,8 +35,8 @@ from ..neighbours import Boundaries
 from ..particles import Particles, Phase
 from ..physics.capillarity import laplace_time
 from ..physics.wetting import Wetting
-from ..properties import water_surface_tension
 from .base import ALL, CaseJob, Scenario, check_radius_spacings
+from .common import surface_tension
 
 
 def liquid_drop(x: np.ndarray, sigma: float = 0.072, viscosity: float = 0.05, spacing: float = 0.25e-3,
@@ -103,12 +103,6 @@ def aspect(x: np.ndarray) -> float:
     """``x``-extent minus ``y``-extent [m] of the particles (second moments: ``2 (sqrt<x^2> - sqrt<y^2>)``)."""
     c = x - x.mean(axis=0)
     return float(2.0 * (math.sqrt(np.mean(c[:, 0] ** 2)) - math.sqrt(np.mean(c[:, 1] ** 2))))
-
-
-def surface_tension(case: Case) -> float:
-    """The case's surface tension [N/m]: ``liquid.surface_tension_N_m``, or water's at the initial temperature."""
-    sigma = case.liquid.surface_tension_N_m
-    return float(sigma) if sigma is not None else water_surface_tension(case.initial.temperature_K)
 
 
 def build_drop(case: Case) -> FlowSolver:

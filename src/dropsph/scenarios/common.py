@@ -9,7 +9,13 @@ from ..analysis import evaporation_constant, heatup_time
 from ..config import Case
 from ..physics.transfer import GasState, TransferLaw
 from ..physics.vapour_pressure import IAPWS, Antoine, Raoult, partial_pressure
-from ..properties import LiquidProperties, water_liquid
+from ..properties import LiquidProperties, water_liquid, water_surface_tension
+
+
+def surface_tension(case: Case) -> float:
+    """The case's surface tension [N/m]: ``liquid.surface_tension_N_m``, or water's at the initial temperature."""
+    sigma = case.liquid.surface_tension_N_m
+    return float(sigma) if sigma is not None else water_surface_tension(case.initial.temperature_K)
 
 
 def liquid_properties(case: Case) -> LiquidProperties:

@@ -23,6 +23,7 @@ from __future__ import annotations
 from ..config import Case
 from ..physics.capillarity import capillary_numbers
 from ..properties import water_surface_tension
+from .common import surface_tension as given_surface_tension
 
 
 def _given(section, key: str) -> bool:
@@ -58,12 +59,10 @@ def surface_tension(case: Case) -> float:
     from ..calibrate import pair_tension
 
     f, g = case.flow, case.geometry
-    if case.liquid.surface_tension_N_m is not None:
-        return float(case.liquid.surface_tension_N_m)
     if _given(f, "cohesion_m_s2"):
         return pair_tension(f.cohesion_m_s2 * f.liquid_liquid, g.spacing_m, f.density_kg_m3,
                             case.numerics.cutoff_spacings, g.dim)
-    return water_surface_tension(case.initial.temperature_K)
+    return given_surface_tension(case)
 
 
 def pair_parameters(case: Case) -> tuple[float, float]:
