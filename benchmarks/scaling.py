@@ -20,7 +20,7 @@ its ``tol`` and ``iterations`` (median over the timed steps; 0 for the direct so
     python benchmarks/scaling.py [--dim 2|3] [--ball] [--method auto|direct|amg|matrix-free]
                                  [--sizes 1000,4000,16000] [--steps 3] [--warm 1]
 
-The default sizes stop at 64k (a 2-D step there takes about 3.5 s); pass
+The default sizes stop at 64k (a 2-D step there takes about 1.8 s); pass
 ``--sizes 1000,4000,16000,64000,256000`` for the whole table (the 256k size needs about 3.2 GB).
 """
 

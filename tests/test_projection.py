@@ -70,9 +70,10 @@ def closed_body_volume(p):
     return float(np.sum(p.m / density_summation(p.m, pairs)))
 
 
-@pytest.mark.parametrize("steps, shifting, method", [(300, 0.0, "auto"), (300, 2.0, "auto"), (300, 0.0, "amg"),
+@pytest.mark.parametrize("steps, shifting, method", [(300, 0.0, "auto"), (300, 2.0, "auto"), (300, 0.0, "amg"), (300, 0.0, "sgs"),
                                                      pytest.param(10_000, 0.0, "auto", marks=pytest.mark.validation),
-                                                     pytest.param(10_000, 0.0, "amg", marks=pytest.mark.validation)])
+                                                     pytest.param(10_000, 0.0, "amg", marks=pytest.mark.validation),
+                                                     pytest.param(10_000, 0.0, "sgs", marks=pytest.mark.validation)])
 def test_closed_liquid_body_keeps_its_volume(steps, shifting, method):
     """Within 1 % of its volume, with the direct solve (``auto`` at this size) and with the
     iterative one at its default tolerance."""
@@ -89,7 +90,7 @@ def test_closed_liquid_body_keeps_its_volume(steps, shifting, method):
     assert moved > 0  # it did flow
 
 
-@pytest.mark.parametrize("method", ["direct", "amg"])
+@pytest.mark.parametrize("method", ["direct", "amg", "sgs"])
 def test_pressure_solver_methods(method):
     s = PressureSolver(tol=1e-10, method=method)
     p = patch(n=10)
@@ -99,7 +100,7 @@ def test_pressure_solver_methods(method):
     b = np.where(free, 0.0, 1.0)
     x = s.solve(A, b)
     assert s.residual < 1e-9
-    assert (s.iterations > 0) == (method == "amg")
+    assert (s.iterations > 0) == (method != "direct") and s.used == method
     assert np.all(x[~free] > 0)  # -Laplacian p = positive source gives positive pressure
 
 
@@ -256,25 +257,29 @@ def test_the_step_reuses_the_time_step_limits_accelerations_only_for_the_same_st
     assert not np.array_equal(kept.accelerations(pairs), a)
 
 
-def test_iterative_projection_leaves_under_a_hundredth_of_the_predictor_divergence(rng):
-    """The AMG-preconditioned CG path at its default tolerance (3e-3) on a 5 %-perturbed lattice:
-    the divergence after the projection is below 1 % of the predictor's on every measure."""
+@pytest.mark.parametrize("method", ["amg", "sgs"])
+def test_iterative_projection_leaves_under_a_hundredth_of_the_predictor_divergence(rng, method):
+    """The iterative paths (AMG- and Gauss-Seidel-preconditioned CG) at their default tolerance
+    (3e-3) on a 5 %-perturbed lattice: the divergence after the projection is below 1 % of the
+    predictor's on every measure."""
     p = patch(noise=0.05, rng=rng)
     p.v = swirl(p.x)
     models = FlowModels(viscosity=0.0)
-    models.solver.method = "amg"
+    models.solver.method = method
     solver = FlowSolver(p, models)
     solver.step(1e-4)
     last = solver.last
     free = last["free"]
     before = divergence(last["v_star"], p.volume, last["pairs"])[~free]
     after = divergence(solver.p.v, p.volume, last["pairs"])[~free]
-    assert models.solver.used == "amg" and models.solver.iterations > 0
+    assert models.solver.used == method and models.solver.iterations > 0
     assert np.sqrt(np.mean(after ** 2)) < 1e-2 * np.sqrt(np.mean(before ** 2))
     assert np.max(np.abs(after)) < 1e-2 * np.max(np.abs(before))
 
 
-def test_auto_solver_takes_the_direct_solve_for_small_and_amg_for_large_systems():
+def test_auto_solver_takes_the_direct_solve_for_small_and_an_iterative_one_for_large_systems():
+    """Above the direct limit: the Gauss-Seidel-preconditioned CG for a symmetric 2-D system,
+    the multigrid for a 3-D or a non-symmetric one."""
     s = PressureSolver(direct_nonzeros=1000)
     p = patch(n=10)
     pairs = build_pairs(p.x, smoothing_length(L0))
@@ -282,8 +287,48 @@ def test_auto_solver_takes_the_direct_solve_for_small_and_amg_for_large_systems(
     A = ppe_matrix(p.volume, p.rho, pairs, 0.1 * pairs.h, free)
     assert A.nnz > 1000 and not s.uses_direct(A) and PressureSolver().uses_direct(A)
     assert PressureSolver(direct_limit=10).uses_direct(A) and not PressureSolver(direct_limit=10).uses_direct(A, symmetric=False)
-    x = s.solve(A, np.where(free, 0.0, 1.0))
-    assert s.used == "amg" and s.residual <= s.tol
+    b = np.where(free, 0.0, 1.0)
+    s = PressureSolver(direct_nonzeros=1000, direct_limit=10)
+    for dim, symmetric, used in ((2, True, "sgs"), (3, True, "amg"), (2, False, "amg")):
+        x = s.solve(A, b, symmetric=symmetric, dim=dim)
+        assert s.used == used and s.residual <= s.tol
+        assert np.linalg.norm(A @ x - b) <= 1.01 * s.tol * np.linalg.norm(b)
+
+
+def test_sweep_preconditioned_cg_falls_back_to_the_multigrid_when_it_does_not_converge():
+    p = patch(n=12)
+    pairs = build_pairs(p.x, smoothing_length(L0))
+    free = free_surface(p.volume, pairs)
+    A = ppe_matrix(p.volume, p.rho, pairs, 0.1 * pairs.h, free)
+    b = np.where(free, 0.0, 1.0)
+    s = PressureSolver(tol=1e-10, method="sgs", maxiter=2)
+    with pytest.raises(RuntimeError, match="did not converge"):
+        s.solve(A, b)  # neither path gets to 1e-10 in two iterations
+    s = PressureSolver(tol=1e-6, method="sgs", maxiter=400)
+    s.solve(A, b)
+    assert s.used == "sgs" and s.residual <= 1e-6
+
+
+def test_the_parallel_csr_product_and_the_dropped_matrix_equal_scipy():
+    import scipy.sparse as sp
+
+    from dropsph.physics.projection import csr_product, drop_weak_entries, symmetric_gauss_seidel
+
+    rng = np.random.default_rng(3)
+    A = sp.random(300, 300, density=0.05, random_state=4, format="csr")
+    A = (A + A.T + sp.identity(300) * 5.0).tocsr()
+    x = rng.normal(size=300)
+    assert np.allclose(csr_product(A).matvec(x), A @ x, rtol=1e-14, atol=1e-14)
+    d = np.sqrt(np.abs(A.diagonal()))
+    for drop in (0.0, 0.05, 0.2, 10.0):
+        M = drop_weak_entries(A, drop).tocoo()
+        dense = A.toarray()
+        keep = (np.abs(dense) >= drop * np.outer(d, d)) | np.eye(300, dtype=bool)
+        assert np.array_equal(M.toarray(), np.where(keep, dense, 0.0))
+    # the sweep is symmetric: (P u) . v = u . (P v)
+    P = symmetric_gauss_seidel(A)
+    u, v = rng.normal(size=300), rng.normal(size=300)
+    assert abs(P.matvec(u) @ v - u @ P.matvec(v)) < 1e-12 * np.linalg.norm(u) * np.linalg.norm(v)
 
 
 def test_pressure_solver_falls_back_to_the_whole_matrix_when_the_dropped_one_is_indefinite():
@@ -318,7 +363,7 @@ def taylor_green(n, nu=1e-6, re=100.0):
     return Particles.from_arrays(x, Phase.LIQUID, L0, 300.0, RHO, velocity=v), L, k
 
 
-@pytest.mark.parametrize("method", ["direct", "amg"])
+@pytest.mark.parametrize("method", ["direct", "amg", "sgs"])
 def test_taylor_green_vortex_decays_at_the_viscous_rate_early_on(method):
     """Periodic Taylor-Green vortex (Re = 100): the kinetic energy decays as exp(-4 nu k^2 t).
     The enclosed PPE (no free surface) is solved for the pressure up to a constant.  Over the

@@ -249,7 +249,7 @@ class FlowSolver:
                 # shift makes the matrix regular for the direct solve (relative change of the solution ~1e-12)
                 b = np.where(free, 0.0, b - b[~free].mean())
                 A = (A + sp.identity(A.shape[0], format="csr") * (1e-12 * A.diagonal().max())).tocsr()
-            pres = m.solver.solve(A, b, x0=x0, symmetric=renormal is None)
+            pres = m.solver.solve(A, b, x0=x0, symmetric=renormal is None, dim=p.x.shape[1])
         pres = np.where(free, 0.0, pres)
         if enclosed:
             pres = np.where(free, 0.0, pres - pres[~free].mean())

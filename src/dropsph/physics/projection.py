@@ -15,8 +15,9 @@ Lo's approximate Laplacian, :func:`exact_projection_matrix` builds the PPE as th
 the SPH divergence and eq 19's gradient, which makes the corrected velocity divergence-free to
 the solver tolerance (the approximate form removes only part of it: its Laplacian and the
 divergence of the gradient differ by a few per cent even for smooth fields).  The PPE is solved
-with pyamg's smoothed-aggregation multigrid as a preconditioner of conjugate gradients, warm
-started from the previous pressure, or by sparse LU for small systems.  Units: p Pa, v m/s, rho kg m^-dim, t s.
+by sparse LU for small systems and above that by conjugate gradients, warm started from the
+previous pressure, preconditioned by a symmetric Gauss-Seidel sweep (2-D) or by pyamg's
+smoothed-aggregation multigrid (3-D).  Units: p Pa, v m/s, rho kg m^-dim, t s.
 """
 
 from __future__ import annotations
@@ -108,17 +109,82 @@ def ppe_matrix(vol, rho, pairs: PairList, eta: float, free: np.ndarray) -> sp.cs
     return (off + sp.diags(diag)).tocsr()
 
 
+@njit(cache=True, parallel=True)
+def _strong_entries(indptr, indices, data, d, drop, count, keep):
+    for i in prange(indptr.size - 1):
+        c = 0
+        for k in range(indptr[i], indptr[i + 1]):
+            jj = indices[k]
+            keep[k] = jj == i or abs(data[k]) >= drop * d[i] * d[jj]
+            c += keep[k]
+        count[i] = c
+
+
+@njit(cache=True, parallel=True)
+def _copy_kept(indptr, indices, data, keep, start, out_indices, out_data):
+    for i in prange(indptr.size - 1):
+        c = start[i]
+        for k in range(indptr[i], indptr[i + 1]):
+            if keep[k]:
+                out_indices[c] = indices[k]
+                out_data[c] = data[k]
+                c += 1
+
+
 def drop_weak_entries(A: sp.csr_matrix, drop: float) -> sp.csr_matrix:
     """``A`` without its off-diagonal entries ``|a_ij| < drop sqrt(a_ii a_jj)`` (the diagonal
     kept as it is): a sparser matrix of nearly the same spectrum on which a multigrid hierarchy
     is cheaper to build and to smooth with.  About half of the exact PPE's entries (the pairs
     near twice the kernel support) are below 0.5 % of the diagonal."""
     A = A.tocsr()
+    n = A.shape[0]
     d = np.sqrt(np.abs(A.diagonal()))
-    rows = np.repeat(np.arange(A.shape[0]), np.diff(A.indptr))
-    keep = (np.abs(A.data) >= drop * d[rows] * d[A.indices]) | (rows == A.indices)
-    indptr = np.concatenate([[0], np.cumsum(np.bincount(rows[keep], minlength=A.shape[0]))])
-    return sp.csr_matrix((A.data[keep], A.indices[keep], indptr), shape=A.shape)
+    count = np.empty(n, np.int64)
+    keep = np.empty(A.nnz, np.bool_)
+    _strong_entries(A.indptr, A.indices, A.data, d, float(drop), count, keep)
+    indptr = np.zeros(n + 1, np.int64)
+    np.cumsum(count, out=indptr[1:])
+    indices = np.empty(indptr[-1], A.indices.dtype)
+    data = np.empty(indptr[-1], A.data.dtype)
+    _copy_kept(A.indptr, A.indices, A.data, keep, indptr, indices, data)
+    return sp.csr_matrix((data, indices, indptr), shape=A.shape)
+
+
+@njit(cache=True, parallel=True)
+def _csr_product(indptr, indices, data, x, out):
+    for i in prange(indptr.size - 1):
+        s = 0.0
+        for k in range(indptr[i], indptr[i + 1]):
+            s += data[k] * x[indices[k]]
+        out[i] = s
+
+
+def csr_product(A: sp.csr_matrix) -> spla.LinearOperator:
+    """``A`` (CSR) as an operator whose product runs over its rows in parallel (scipy's is serial)."""
+    indptr, indices, data = A.indptr, A.indices, A.data
+
+    def matvec(x):
+        out = np.empty(A.shape[0])
+        _csr_product(indptr, indices, data, np.ascontiguousarray(np.ravel(x), float), out)
+        return out
+
+    return spla.LinearOperator(A.shape, matvec=matvec, dtype=float)
+
+
+def symmetric_gauss_seidel(M: sp.csr_matrix) -> spla.LinearOperator:
+    """The symmetric Gauss-Seidel preconditioner of ``M``: one forward and one backward sweep
+    from zero, ``(D + U)^-1 D (D + L)^-1 r`` (symmetric positive definite for a symmetric positive
+    definite ``M``, so a preconditioner of CG; Saad, Iterative Methods for Sparse Linear Systems,
+    2003, sec 10.2)."""
+    M = M.tocsr()
+
+    def apply(r):
+        r = np.ascontiguousarray(np.ravel(r), float)
+        x = np.zeros_like(r)
+        pyamg.relaxation.relaxation.gauss_seidel(M, x, r, iterations=1, sweep="symmetric")
+        return x
+
+    return spla.LinearOperator(M.shape, matvec=apply, dtype=float)
 
 
 MATRIX_FREE_MAXITER = 200  # 46-79 on a 3-D droplet of 4,224 particles, growing as N^(1/3)
@@ -129,9 +195,15 @@ class PressureSolver:
 
     ``method``: ``"direct"`` (sparse LU, SuperLU), ``"amg"`` (conjugate gradients, or GMRES for
     a non-symmetric matrix, warm started and preconditioned by one V-cycle of pyamg's
-    smoothed-aggregation multigrid with two symmetric Gauss-Seidel sweeps before and after) or
+    smoothed-aggregation multigrid with two symmetric Gauss-Seidel sweeps before and after),
+    ``"sgs"`` (conjugate gradients, warm started, preconditioned by one symmetric Gauss-Seidel
+    sweep on the matrix without its entries below ``sgs_drop`` of the diagonal, with parallel
+    products; symmetric systems only, AMG otherwise or if it does not converge) or
     ``"auto"``: direct while a symmetric ``A`` has at most ``direct_nonzeros`` non-zeros (a
-    non-symmetric one at most ``direct_limit`` unknowns), where the LU is faster, AMG above.
+    non-symmetric one at most ``direct_limit`` unknowns), where the LU is faster; above that the
+    sweep for a symmetric 2-D system (no setup, and the multigrid's coarse levels barely cut the
+    iterations: on the 64k droplet 42 iterations at 25 ms against 20 at 91 ms and a 0.5 s setup)
+    and AMG otherwise (a 3-D droplet needs 10-11 of its iterations).
     ``tol``: relative residual ``|b - A x| / |b|`` of the iterative solve; for the PPE of the
     exact projection it is the divergence left after the projection relative to the
     predictor's (``b = -V D v*/dt``, ``A x - b = V D v/dt``).  The iteration count is set by the
@@ -147,11 +219,12 @@ class PressureSolver:
     """
 
     def __init__(self, tol: float = 1e-8, maxiter: int = 1000, method: str = "auto", direct_limit: int = 30000,
-                 direct_nonzeros: int = 400_000, drop: float = 0.005, matrix_free: tuple[int, int] = (1500, 20000)):
-        if method not in ("auto", "direct", "amg", "matrix-free"):
-            raise ValueError(f"PPE solver method must be 'auto', 'direct', 'amg' or 'matrix-free', got {method!r}")
+                 direct_nonzeros: int = 400_000, drop: float = 0.005, matrix_free: tuple[int, int] = (1500, 20000),
+                 sgs_drop: float = 0.05):
+        if method not in ("auto", "direct", "amg", "sgs", "matrix-free"):
+            raise ValueError(f"PPE solver method must be 'auto', 'direct', 'amg', 'sgs' or 'matrix-free', got {method!r}")
         self.tol, self.maxiter, self.method, self.direct_limit = tol, maxiter, method, direct_limit
-        self.direct_nonzeros, self.drop, self.matrix_free = direct_nonzeros, drop, matrix_free
+        self.direct_nonzeros, self.drop, self.matrix_free, self.sgs_drop = direct_nonzeros, drop, matrix_free, sgs_drop
         self.iterations, self.residual, self.used = 0, 0.0, ""
 
     def uses_matrix_free(self, n: int, dim: int, symmetric: bool = True) -> bool:
@@ -192,9 +265,15 @@ class PressureSolver:
             return self.method == "direct"
         return A.nnz <= self.direct_nonzeros if symmetric else A.shape[0] <= self.direct_limit
 
-    def solve(self, A: sp.csr_matrix, b: np.ndarray, x0: np.ndarray | None = None, symmetric: bool = True) -> np.ndarray:
+    def uses_sweep(self, symmetric: bool = True, dim: int = 2) -> bool:
+        """Whether the iterative path of :meth:`solve` starts with the Gauss-Seidel-preconditioned CG."""
+        return symmetric and (self.method == "sgs" or (self.method == "auto" and dim == 2))
+
+    def solve(self, A: sp.csr_matrix, b: np.ndarray, x0: np.ndarray | None = None, symmetric: bool = True,
+              dim: int = 2) -> np.ndarray:
         """``A x = b``; ``symmetric``: whether ``A`` is (the exact PPE with renormalised
-        free-surface rows is not: GMRES instead of CG on the iterative path)."""
+        free-surface rows is not: GMRES instead of CG on the iterative path); ``dim`` of the
+        particles (the iterative path's preconditioner, see the class)."""
         nb = np.linalg.norm(b)
 
         def relative_residual(x) -> float:
@@ -212,9 +291,15 @@ class PressureSolver:
             self.iterations, self.used = 0, "direct"
             residual, limit = relative_residual(x), 1e-6
         else:
-            x = self._iterate(A, b, x0, symmetric, drop_weak_entries(A, self.drop) if self.drop > 0 else A)
-            self.used = "amg"
-            residual = relative_residual(x)
+            residual = np.inf
+            if self.uses_sweep(symmetric, dim):
+                x = self._sweep_cg(A, b, x0)
+                self.used = "sgs"
+                residual = relative_residual(x)
+            if residual > 1.01 * self.tol:
+                x = self._iterate(A, b, x0, symmetric, drop_weak_entries(A, self.drop) if self.drop > 0 else A)
+                self.used = "amg"
+                residual = relative_residual(x)
             if residual > 1.01 * self.tol and self.drop > 0:
                 x = self._iterate(A, b, x0, symmetric, A)
                 self.used = "amg (whole matrix)"
@@ -223,6 +308,19 @@ class PressureSolver:
         self.residual = residual
         if residual > limit:
             raise RuntimeError(f"pressure Poisson solve did not converge (relative residual {residual:.3g})")
+        return x
+
+    def _sweep_cg(self, A, b, x0) -> np.ndarray:
+        M = drop_weak_entries(A, self.sgs_drop) if self.sgs_drop > 0 else A.tocsr()
+        res: list[float] = []
+        x0 = None if x0 is None else np.asarray(x0, float).copy()
+        with warnings.catch_warnings(record=True):
+            try:
+                x, _ = pyamg.krylov.cg(csr_product(A.tocsr()), b, x0=x0, tol=self.tol, maxiter=self.maxiter,
+                                       M=symmetric_gauss_seidel(M), residuals=res)
+            except (ValueError, FloatingPointError, np.linalg.LinAlgError):
+                x, res = np.full(A.shape[0], np.nan), [0.0]
+        self.iterations = len(res) - 1
         return x
 
     def _iterate(self, A, b, x0, symmetric: bool, M: sp.csr_matrix) -> np.ndarray:
