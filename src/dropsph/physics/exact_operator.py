@@ -118,6 +118,8 @@ def _vdg_rows(vol, m, irho2, indptr, j, sign, grad, free, renormal, renormalised
                 if self_sum != 0.0 and not free[l]:
                     count = _add_entry(l, self_sum * irho2[l], i, mark, acc, cols_out, row_ptr[i], count, fill)
             if fill:
+                # columns in ascending order (the CSR's sorted form), then their values
+                cols_out[row_ptr[i]:row_ptr[i] + count] = np.sort(cols_out[row_ptr[i]:row_ptr[i] + count])
                 for q in range(row_ptr[i], row_ptr[i] + count):
                     vals_out[q] = acc[cols_out[q]]
             counts[i + 1] = count
@@ -220,7 +222,7 @@ def exact_projection_operator(vol, m, rho, pairs: PairList, free: np.ndarray, re
     vals = np.empty(row_ptr[-1])
     _vdg_rows(*args, cols, vals, row_ptr, np.zeros(n + 1, np.int64), True, chunks)
     A = sp.csr_matrix((vals, cols, row_ptr), shape=(n, n))
-    A.sort_indices()
+    A.has_sorted_indices = True  # the rows were written sorted
     return A
 
 
