@@ -481,3 +481,31 @@ def test_a_tiny_step_does_not_kick_a_liquid_at_rest():
     before = float(np.abs(s.p.v).max())
     s.step(1e-13)
     assert float(np.abs(s.p.v).max()) < 1.5 * before
+
+
+def test_a_flow_step_runs_blas_on_one_thread_and_gives_its_threads_back(monkeypatch):
+    """numpy's BLAS runs in the calling thread during a step (its spinning threads took the cores
+    from numba's kernels) and has its former thread count again after it."""
+    from threadpoolctl import threadpool_info, threadpool_limits
+
+    from dropsph import isph
+
+    def blas_threads():
+        return [i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"]
+
+    seen = []
+    original = isph.divergence
+
+    def recording(*args, **kwargs):
+        seen.append(blas_threads())
+        return original(*args, **kwargs)
+
+    monkeypatch.setattr(isph, "divergence", recording)
+    p = patch(n=8)
+    p.v = swirl(p.x, n=8)
+    solver = FlowSolver(p, FlowModels(viscosity=1e-3))
+    with threadpool_limits(limits=2, user_api="blas"):
+        before = blas_threads()
+        solver.step(1e-4)
+        assert blas_threads() == before
+    assert seen and before and all(n == 1 for threads in seen for n in threads)

@@ -46,6 +46,7 @@ from .physics.projection import (PressureSolver, divergence, exact_projection_op
                                  free_surface_renormalisation, ppe_matrix, renormalised_rows)
 from .physics.rigid import RigidBodies
 from .physics.shifting import shifting_displacement
+from .threads import serial_blas
 
 
 #: Steps [s] below which the density-invariant source's weight falls in proportion to the step: its
@@ -200,6 +201,12 @@ class FlowSolver:
         return a
 
     def step(self, dt: float) -> None:
+        """Advance by ``dt`` s (the steps of the module docstring), with BLAS on one thread
+        (:func:`~dropsph.threads.serial_blas`)."""
+        with serial_blas():
+            self._step(dt)
+
+    def _step(self, dt: float) -> None:
         p, m = self.p, self.models
         active = self.active()
         pairs = self.pairs_at(p.x, active)
