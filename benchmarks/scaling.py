@@ -17,7 +17,7 @@ the rigid-body projection, motion and contacts; ``rest``: everything else), the 
 its ``tol`` and ``iterations`` (median over the timed steps; 0 for the direct solve) and
 ``peak_rss_MB``.
 
-    python benchmarks/scaling.py [--dim 2|3] [--ball] [--method auto|direct|amg|matrix-free]
+    python benchmarks/scaling.py [--dim 2|3] [--ball] [--method auto|direct|amg|sgs|matrix-free]
                                  [--sizes 1000,4000,16000] [--steps 3] [--warm 1]
 
 The default sizes stop at 64k (a 2-D step there takes about 1.8 s); pass
@@ -128,7 +128,7 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=3)
     ap.add_argument("--warm", type=int, default=1)
     ap.add_argument("--ball", action="store_true", help="3-D: a liquid ball instead of the suspension droplet")
-    ap.add_argument("--method", default="auto", choices=("auto", "direct", "amg", "matrix-free"),
+    ap.add_argument("--method", default="auto", choices=("auto", "direct", "amg", "sgs", "matrix-free"),
                     help="the pressure solver's path (default: its automatic choice)")
     ap.add_argument("--one", type=int, default=None, help=argparse.SUPPRESS)
     args = ap.parse_args()

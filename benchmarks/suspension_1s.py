@@ -4,6 +4,7 @@ line with ``wall_s``, ``steps``, ``particles`` and ``poisson_share`` (share of t
 pressure solve).  Target: under 60 s on 2 cores.
 
     python benchmarks/suspension_1s.py [--case suspension-large-strong] [--t-end 1.0] [--set KEY=VALUE]
+                                       [--method auto|direct|sgs|amg]
 
 The droplet is the built-in case's (its time-step cap ``numerics.dt_max_s``; the stability
 limits of ``FlowSolver.stable_dt`` decide below it).
@@ -25,9 +26,11 @@ def main() -> None:
     ap.add_argument("--t-end", type=float, default=1.0)
     ap.add_argument("--case", default="suspension-large-strong")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a case key")
+    ap.add_argument("--method", default="auto", choices=("auto", "direct", "sgs", "amg"), help="the pressure solver's path")
     args = ap.parse_args()
     case = builtin_case(args.case, args.set)
     solver = build_suspension(case)
+    solver.models.solver.method = args.method
     dt_max = case.numerics.dt_max_s
     n = solver.p.n
     solve_time = [0.0]
@@ -47,7 +50,7 @@ def main() -> None:
     wall = time.perf_counter() - t0
     liquid = int((solver.p.phase == 0).sum())
     print(json.dumps({"benchmark": "suspension_1s", "case": args.case, "t_end_s": solver.t, "wall_s": wall, "steps": solver.steps,
-                      "particles": n, "liquid_particles_left": liquid, "poisson_share": solve_time[0] / wall,
+                      "particles": n, "liquid_particles_left": liquid, "method": args.method, "poisson_share": solve_time[0] / wall,
                       "particle_steps_per_s": n * solver.steps / wall,
                       "target_wall_s": 60}))
 
