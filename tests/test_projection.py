@@ -461,7 +461,8 @@ def test_the_3d_droplet_projects_matrix_free_to_the_solver_tolerance(monkeypatch
     smooth = projected(lambda x: 1e-3 * np.stack([np.sin(k * x[:, 1]), np.sin(k * x[:, 2]), np.cos(k * x[:, 0])], 1))
     assert smooth.used == "matrix-free" and 0 < smooth.iterations <= 200
     assert smooth.uses_matrix_free(2176, 3) and not smooth.uses_matrix_free(2176, 2)
-    assert not smooth.uses_matrix_free(2176, 3, symmetric=False) and not smooth.uses_matrix_free(100_000, 3)
+    assert not smooth.uses_matrix_free(2176, 3, symmetric=False) and not smooth.uses_matrix_free(1000, 3)
+    assert smooth.uses_matrix_free(100_000, 3)  # faster than the assembled multigrid at 30k (3.5 against 8.0 s a step)
     rough = projected(lambda x: 1e-3 * np.random.default_rng(2).normal(size=x.shape))
     assert rough.used.startswith("amg")
     # a preconditioner that is no use (a diagonal with a zero)

@@ -187,7 +187,7 @@ def symmetric_gauss_seidel(M: sp.csr_matrix) -> spla.LinearOperator:
     return spla.LinearOperator(M.shape, matvec=apply, dtype=float)
 
 
-MATRIX_FREE_MAXITER = 200  # 46-79 on a 3-D droplet of 4,224 particles, growing as N^(1/3)
+MATRIX_FREE_MAXITER = 200  # 46-91 on 3-D droplets of 4k to 100k particles
 
 
 class PressureSolver:
@@ -219,7 +219,7 @@ class PressureSolver:
     """
 
     def __init__(self, tol: float = 1e-8, maxiter: int = 1000, method: str = "auto", direct_limit: int = 30000,
-                 direct_nonzeros: int = 400_000, drop: float = 0.005, matrix_free: tuple[int, int] = (1500, 20000),
+                 direct_nonzeros: int = 400_000, drop: float = 0.005, matrix_free: tuple[int, float] = (1500, float("inf")),
                  sgs_drop: float = 0.05):
         if method not in ("auto", "direct", "amg", "sgs", "matrix-free"):
             raise ValueError(f"PPE solver method must be 'auto', 'direct', 'amg', 'sgs' or 'matrix-free', got {method!r}")
@@ -230,8 +230,10 @@ class PressureSolver:
     def uses_matrix_free(self, n: int, dim: int, symmetric: bool = True) -> bool:
         """Whether the exact PPE of ``n`` unknowns in ``dim`` dimensions is solved without its
         matrix (:meth:`solve_operator`): ``"matrix-free"``, or ``"auto"`` for a symmetric 3-D
-        system of ``matrix_free[0]`` to ``matrix_free[1]`` unknowns, where assembling the
-        operator (about 430 non-zeros per row) costs more than Jacobi-preconditioned CG on it
+        system of ``matrix_free[0]`` to ``matrix_free[1]`` unknowns (by default from 1,500 up),
+        where assembling the operator (about 430-600 non-zeros per row) and its multigrid cost
+        more than Jacobi-preconditioned CG on it: a step of the 3-D droplet of 30k particles 3.5 s
+        against 8.0 s, 91 iterations against 15; at 100k 11.2 s, 82 iterations
         (benchmarks/scaling.py)."""
         if self.method != "auto":
             return self.method == "matrix-free" and symmetric
