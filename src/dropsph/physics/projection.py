@@ -200,7 +200,9 @@ class PressureSolver:
     sweep on the matrix without its entries below ``sgs_drop`` of the diagonal, with parallel
     products; symmetric systems only, AMG otherwise or if it does not converge) or
     ``"auto"``: direct while a symmetric ``A`` has at most ``direct_nonzeros`` non-zeros (a
-    non-symmetric one at most ``direct_limit`` unknowns), where the LU is faster; above that the
+    non-symmetric one at most ``direct_limit`` unknowns): exact to round-off, and the path of
+    every validated 2-D result (in 2-D the sweep is faster down to 1k particles,
+    benchmarks/README.md; moving the switch changes those results); above that the
     sweep for a symmetric 2-D system (no setup, and the multigrid's coarse levels barely cut the
     iterations: on the 64k droplet 42 iterations at 25 ms against 20 at 91 ms and a 0.5 s setup)
     and AMG otherwise (a 3-D droplet needs 10-11 of its iterations).
