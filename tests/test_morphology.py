@@ -300,3 +300,26 @@ def test_coordination_numbers_count_touching_bodies():
     assert list(coordination_numbers(x, body, phase, L0)) == [1, 2, 2, 2, 1, 0]
     assert list(solid_clusters(x, body, phase, L0)) == [5, 1]
     assert coordination_numbers(x, np.full(len(x), -1), phase, L0).size == 0
+
+
+@pytest.mark.parametrize("dim, shape, radius", [(2, (90, 80), 8), (3, (40, 44, 36), 5), (3, (30, 30, 30), 3)])
+def test_the_closing_by_distance_maps_equals_the_structuring_element_closing(dim, shape, radius):
+    """Blobs of random balls with a margin (the distance-map path) and touching the image's edge
+    (the structuring-element path): the closing is the same voxel for voxel."""
+    from scipy import ndimage
+
+    from dropsph.morphology import _ball, ball_closing
+
+    rng = np.random.default_rng(dim * 100 + radius)
+    for margin in (radius + 2, 0):
+        img = np.zeros(shape, bool)
+        grids = np.indices(shape)
+        for _ in range(12):
+            c = [rng.uniform(margin + 3, n - margin - 4) for n in shape]
+            rr = rng.uniform(1.5, 4.0)
+            img |= sum((g - ci) ** 2 for g, ci in zip(grids, c)) <= rr * rr
+        expected = ndimage.binary_closing(img, structure=_ball(radius, dim))
+        got = ball_closing(img, radius)
+        assert np.array_equal(got, expected)
+        assert (got & ~img).any()  # it closed something
+    assert not ball_closing(np.zeros(shape, bool), radius).any()

@@ -114,6 +114,22 @@ def _ball(radius_vox: int, dim: int) -> np.ndarray:
     return sum(g * g for g in grids) <= radius_vox * radius_vox + 1e-9
 
 
+def ball_closing(image: np.ndarray, radius_vox: int) -> np.ndarray:
+    """Morphological closing of a boolean ``image`` with the ball ``|o| <= radius_vox`` voxels
+    (``scipy.ndimage.binary_closing`` with :func:`_ball`), by two Euclidean distance maps: the
+    dilation is the set within ``radius_vox`` of ``image``, its erosion the set farther than that
+    from the dilation's complement.  Equal to the structuring-element closing wherever the
+    dilation leaves the image's outermost layer empty (distances are square roots of integers, so
+    the comparison with an integer radius is exact); otherwise the closing by structuring element
+    is taken.  A distance map costs O(voxels), the structuring element O(voxels x ball)."""
+    r = float(radius_vox)
+    dilated = ndimage.distance_transform_edt(~image) <= r if np.any(image) else image.copy()
+    edge = [np.take(dilated, [0, -1], axis=a) for a in range(dilated.ndim)]
+    if any(np.any(e) for e in edge):
+        return ndimage.binary_closing(image, structure=_ball(radius_vox, image.ndim))
+    return ndimage.distance_transform_edt(dilated) > r
+
+
 def voxelise(x: np.ndarray, radius: float, voxel: float, lower: np.ndarray, shape: tuple, cube: bool = False) -> np.ndarray:
     """Boolean image of the union of balls of ``radius`` [m] (``cube``: of axis-aligned cubes of
     half-side ``radius``) around ``x`` on a grid of ``voxel`` [m] starting at ``lower``."""
@@ -174,7 +190,7 @@ def structure_images(x: np.ndarray, phase: np.ndarray, spacing: float, voxels_pe
     condensed = voxelise(x[cond], radius, voxel, lower, shape, cube)
     solid = voxelise(x[phase == Phase.SOLID], radius, voxel, lower, shape, cube)
     close = int(round(closing_spacings * voxels_per_spacing))
-    closed = ndimage.binary_closing(condensed, structure=_ball(close, dim)) if close > 0 else condensed
+    closed = ball_closing(condensed, close) if close > 0 else condensed
     closed = closed | condensed
     envelope = ndimage.binary_fill_holes(closed)
     return StructureImages(condensed, solid, closed, envelope, lower, voxel)
