@@ -323,3 +323,29 @@ def test_the_closing_by_distance_maps_equals_the_structuring_element_closing(dim
         assert np.array_equal(got, expected)
         assert (got & ~img).any()  # it closed something
     assert not ball_closing(np.zeros(shape, bool), radius).any()
+
+
+def test_the_pore_granulometry_on_grown_boxes_equals_it_on_the_whole_image():
+    """Each radius's distance map is taken on the centres' bounding box grown by the radius: the
+    same covered shares as on the whole image (the granulometry written out on whole images)."""
+    from scipy import ndimage
+
+    from dropsph.morphology import _grown_box, structure_images
+
+    rng = np.random.default_rng(5)
+    x = ball(8 * L0, L0, 3)
+    phase = np.where(rng.random(len(x)) < 0.4, Phase.SOLID, Phase.LIQUID)
+    phase[np.linalg.norm(x - [2 * L0, 0, 0], axis=1) < 3.5 * L0] = Phase.GAS  # a large pore off centre
+    img = structure_images(x, phase, L0, cells=True)
+    pores = img.envelope & ~img.solid
+    depth = ndimage.distance_transform_edt(pores)
+    whole = []
+    for r in range(1, int(depth.max()) + 1):
+        reach = ndimage.distance_transform_edt(~(depth >= r))
+        whole.append(np.count_nonzero(pores & (reach < r)) / pores.sum())
+    got = pore_structure(x, phase, L0)
+    shares = -np.diff(np.concatenate([[1.0], whole, [0.0]]))
+    assert np.allclose(got.pore_volume_fraction, shares[:len(got.pore_volume_fraction)], rtol=0, atol=1e-15)
+    assert len(whole) > 5
+    box = _grown_box(depth >= 3, 3)
+    assert all(s.start >= 0 and s.stop <= n for s, n in zip(box, depth.shape))

@@ -221,14 +221,27 @@ def pore_structure(x: np.ndarray, phase: np.ndarray, spacing: float, voxels_per_
         if not np.any(centres):
             covered.append(0.0)
             break
-        reach = ndimage.distance_transform_edt(~centres)
-        covered.append(float(np.count_nonzero(pores & (reach < r))) / n_pore)
+        # only voxels within r of a centre count: the distance map on the centres' bounding box
+        # grown by r (the same distances there; larger balls fit in ever smaller regions)
+        box = _grown_box(centres, r)
+        reach = ndimage.distance_transform_edt(~centres[box])
+        covered.append(float(np.count_nonzero(pores[box] & (reach < r))) / n_pore)
         r += 1
     covered = np.array(covered)
     share = covered[:-1] - covered[1:]  # pore share whose largest fitting ball has radius r-1 .. r
     diameters = (2.0 * np.arange(len(share)) + 1.0) * voxel  # class midpoints
     mean = float(np.sum(share * diameters) / max(np.sum(share), 1e-300))
     return PoreStructure(float(n_pore / n_env), mean, diameters, share, n_env * cell, voxel)
+
+
+def _grown_box(mask: np.ndarray, grow: int) -> tuple:
+    """Slices of the bounding box of ``mask``'s True voxels grown by ``grow`` on every side
+    (clipped to the image)."""
+    box = []
+    for a in range(mask.ndim):
+        hit = np.flatnonzero(np.any(mask, axis=tuple(b for b in range(mask.ndim) if b != a)))
+        box.append(slice(max(int(hit[0]) - grow, 0), min(int(hit[-1]) + grow + 1, mask.shape[a])))
+    return tuple(box)
 
 
 @dataclass
