@@ -316,16 +316,7 @@ class PressureSolver:
 
     def _sweep_cg(self, A, b, x0) -> np.ndarray:
         M = drop_weak_entries(A, self.sgs_drop) if self.sgs_drop > 0 else A.tocsr()
-        res: list[float] = []
-        x0 = None if x0 is None else np.asarray(x0, float).copy()
-        with warnings.catch_warnings(record=True):
-            try:
-                x, _ = pyamg.krylov.cg(csr_product(A.tocsr()), b, x0=x0, tol=self.tol, maxiter=self.maxiter,
-                                       M=symmetric_gauss_seidel(M), residuals=res)
-            except (ValueError, FloatingPointError, np.linalg.LinAlgError):
-                x, res = np.full(A.shape[0], np.nan), [0.0]
-        self.iterations = len(res) - 1
-        return x
+        return self._krylov(csr_product(A.tocsr()), b, x0, symmetric_gauss_seidel(M))
 
     def _iterate(self, A, b, x0, symmetric: bool, M: sp.csr_matrix) -> np.ndarray:
         smoother = ("gauss_seidel", {"sweep": "symmetric", "iterations": 2})
@@ -341,6 +332,11 @@ class PressureSolver:
                                                    presmoother=smoother, postsmoother=smoother)
         finally:
             np.random.set_state(state)
+        return self._krylov(A, b, x0, ml.aspreconditioner(), symmetric)
+
+    def _krylov(self, A, b, x0, M, symmetric: bool = True) -> np.ndarray:
+        """CG (GMRES(100) if not ``symmetric``) on ``A x = b`` preconditioned by ``M`` from ``x0``
+        to :attr:`tol`; NaNs if it breaks down; the iterations kept in :attr:`iterations`."""
         res: list[float] = []
         x0 = None if x0 is None else np.asarray(x0, float).copy()
         # pyamg reports an indefinite preconditioner as a warning that it forces on; recorded
@@ -348,16 +344,14 @@ class PressureSolver:
         with warnings.catch_warnings(record=True):
             try:
                 if symmetric:
-                    x, _ = pyamg.krylov.cg(A, b, x0=x0, tol=self.tol, maxiter=self.maxiter, M=ml.aspreconditioner(),
-                                           residuals=res)
+                    x, _ = pyamg.krylov.cg(A, b, x0=x0, tol=self.tol, maxiter=self.maxiter, M=M, residuals=res)
                 else:
-                    x, _ = pyamg.krylov.gmres(A, b, x0=x0, tol=self.tol, restart=100, maxiter=max(1, self.maxiter // 100), orthog="mgs",
-                                              M=ml.aspreconditioner(), residuals=res)
+                    x, _ = pyamg.krylov.gmres(A, b, x0=x0, tol=self.tol, restart=100, maxiter=max(1, self.maxiter // 100),
+                                              orthog="mgs", M=M, residuals=res)
             except (ValueError, FloatingPointError, np.linalg.LinAlgError):
                 x, res = np.full(A.shape[0], np.nan), [0.0]
         self.iterations = len(res) - 1
         return x
-
 
 def free_surface_renormalisation(vol, pairs: PairList, free: np.ndarray) -> np.ndarray:
     """Per-particle matrices ``L`` (N, dim, dim): on free-surface particles the inverse of
