@@ -125,6 +125,8 @@ def _setup(kind: str, place: Path, finished: Path):
         "calibrate slab huge": (("calibrate", "--slab", "100000"), "--slab"),
         "calibrate s nan": (("calibrate", "--s", "nan"), "--s"),
         "calibrate seeds -1": (("calibrate", "--contact-angle", "0.9", "--seeds", "-1"), "--seeds"),
+        "calibrate start 180": (("calibrate", "--contact-angle", "0.9", "--start-angle", "180"), "--start-angle"),
+        "calibrate viscosity 0": (("calibrate", "--contact-angle", "0.9", "--viscosity", "0"), "--viscosity"),
         "validate resolutions abc": (("validate", "fig1", "--resolutions", "abc", "--out", "v"), "--resolutions"),
         "validate resolutions nan": (("validate", "fig1", "--resolutions", "nan", "--out", "v"), "--resolutions"),
         "validate capillarity set": (("validate", "capillarity", "--set", "flow.relax=0", "--out", "v"), "--set"),

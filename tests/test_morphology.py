@@ -197,6 +197,31 @@ def test_contact_angle_falls_as_the_liquid_solid_attraction_grows():
     assert strong.angle_deg < 75.0  # wetting: the drop spreads
 
 
+@pytest.mark.parametrize("start", [45.0, 90.0, 135.0])
+def test_a_sessile_cap_has_the_half_discs_area_and_its_starting_angle(start):
+    from dropsph.calibrate import _angle_on_slab, sessile_cap
+    from dropsph.isph import FlowModels, FlowSolver
+    from dropsph.lattice import box
+    from dropsph.particles import Particles
+    from dropsph.physics.pairwise import strength_table
+    R, l0 = 12.0, 0.25e-3
+    half_disc = ball(R * l0, l0, 2)
+    half_disc = half_disc[half_disc[:, 1] > 0]
+    cap = sessile_cap(R, l0, start)
+    assert abs(len(cap) - len(half_disc)) <= 0.03 * len(half_disc)  # the same area to the lattice's rounding
+    if start == 90.0:
+        assert np.array_equal(cap, half_disc)
+    slab = box((-4 * R * l0, -4 * l0), (4 * R * l0, 0.0), l0)
+    x = np.vstack([slab, cap])
+    phase = np.r_[np.full(len(slab), Phase.SOLID), np.full(len(cap), Phase.LIQUID)].astype(np.int8)
+    p = Particles.from_arrays(x, phase, L0, 300.0, 998.0, body=np.where(phase == Phase.SOLID, 0, -1))
+    s = FlowSolver(p, FlowModels(cohesion=strength_table(1.0)))
+    s.step(1e-5)
+    assert _angle_on_slab(s, l0)[0] == pytest.approx(start, abs=4.0)
+    with pytest.raises(ValueError, match="start_deg"):
+        sessile_cap(R, l0, 180.0)
+
+
 def test_kirkwood_buff_kinetic_and_virial_terms_enter_with_one_sign():
     """p_N - p_T from the agitation (normal velocities) and from a repulsive normal pair both raise
     the tension; the Laplace estimate adds its kinetic pressure the same way."""

@@ -331,6 +331,32 @@ def test_the_parallel_csr_product_and_the_dropped_matrix_equal_scipy():
     assert abs(P.matvec(u) @ v - u @ P.matvec(v)) < 1e-12 * np.linalg.norm(u) * np.linalg.norm(v)
 
 
+@pytest.mark.parametrize("parallel", [False, True])
+def test_the_compiled_sweep_cg_solves_to_its_tolerance_like_pyamgs(parallel, monkeypatch):
+    """:func:`~dropsph.physics.krylov.sgs_cg` (its one-thread compiled loop and its loop with
+    parallel products) reaches the relative residual asked for, takes the iterations of pyamg's
+    CG with the same sweep within one, keeps the start where it already meets the tolerance,
+    and returns NaNs when it cannot converge within ``maxiter``."""
+    import pyamg
+
+    from dropsph.physics import krylov
+
+    if parallel:
+        monkeypatch.setattr(krylov, "PARALLEL_ROWS", 1)
+    A = pyamg.gallery.poisson((40, 40), format="csr")
+    b = np.random.default_rng(5).normal(size=A.shape[0])
+    M = krylov.drop_weak_entries(A, 0.05)
+    x, its = krylov.sgs_cg(A, M, b, None, 1e-8, 500)
+    assert np.linalg.norm(b - A @ x) <= 1e-8 * np.linalg.norm(b)
+    res = []
+    pyamg.krylov.cg(A, b, tol=1e-8, maxiter=500, M=krylov.symmetric_gauss_seidel(M), residuals=res)
+    assert abs(its - (len(res) - 1)) <= 1 and its > 10
+    x2, its2 = krylov.sgs_cg(A, M, b, x, 1e-8, 500)
+    assert its2 == 0 and np.array_equal(x2, x)
+    x3, _ = krylov.sgs_cg(A, M, b, None, 1e-12, 2)
+    assert np.all(np.isnan(x3))
+
+
 def test_pressure_solver_falls_back_to_the_whole_matrix_when_the_dropped_one_is_indefinite():
     """Dropping every off-diagonal entry (drop = 10) leaves the diagonal, a fine preconditioner;
     a drop that removes too much to converge in ``maxiter`` is repeated on the whole matrix."""

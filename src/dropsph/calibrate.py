@@ -249,9 +249,27 @@ def _angle_on_slab(solver: FlowSolver, spacing: float):
     return angle, (float(xc), float(yc)), R, y_wall
 
 
+def sessile_cap(radius_spacings: float, spacing: float, start_deg: float = 90.0) -> np.ndarray:
+    """Lattice points (M, 2) [m] of a circular cap on the plane ``y = 0`` with the area of the
+    half disc of ``radius_spacings`` and the contact angle ``start_deg`` (in (0, 180)); at 90 deg
+    the half disc itself.  A cap of angle ``t`` and circle radius ``a`` has the area
+    ``a^2 (t - sin t cos t)``."""
+    if not 0.0 < start_deg < 180.0:
+        raise ValueError(f"start_deg: must be in (0, 180) deg, got {start_deg}")
+    R0 = radius_spacings * spacing
+    if start_deg == 90.0:
+        drop = ball(R0, spacing, 2)
+    else:
+        t = np.radians(start_deg)
+        a = np.sqrt(0.5 * np.pi * R0**2 / (t - np.sin(t) * np.cos(t)))
+        drop = ball(a, spacing, 2) + np.array([0.0, -a * np.cos(t)])
+    return drop[drop[:, 1] > 0]
+
+
 def contact_angle(liquid_solid: float, s: float = 1.0, radius_spacings: float = 10.0, spacing: float = 0.25e-3,
                   density: float = 998.0, viscosity: float = 1e-3, settle_s: float = 0.6, average_s: float = 0.6,
-                  dt_max: float = 2e-3, sample_every_s: float = 0.02, seed: int | None = None) -> ContactAngleResult:
+                  dt_max: float = 2e-3, sample_every_s: float = 0.02, seed: int | None = None,
+                  start_deg: float = 90.0) -> ContactAngleResult:
     """Contact angle [deg] of a sessile liquid drop on a solid slab for the liquid-solid factor.
 
     The slab (four particle layers, eight drop radii wide) is one free rigid body, like the
@@ -259,12 +277,14 @@ def contact_angle(liquid_solid: float, s: float = 1.0, radius_spacings: float = 
     momentum is conserved).  The drop starts as a half disc; after ``settle_s`` the angle of a
     circle fitted to its free surface is sampled every ``sample_every_s`` for ``average_s``.
     ``seed``: one member of an ensemble of such drops, each liquid particle displaced at random
-    within +-0.1 spacing along each axis (None: the lattice)."""
+    within +-0.1 spacing along each axis (None: the lattice).  ``start_deg``: the drop starts as
+    the cap of that angle with the half disc's area (:func:`sessile_cap`), to see where the
+    contact line stops when it advances or recedes (docs/method.md: the pair force's angle
+    depends on it)."""
     R0 = radius_spacings * spacing
     half = 4.0 * R0
     slab = box((-half, -4 * spacing), (half, 0.0), spacing)
-    drop = ball(R0, spacing, 2)
-    drop = drop[drop[:, 1] > 0]
+    drop = sessile_cap(radius_spacings, spacing, start_deg)
     if seed is not None:
         drop = drop + np.random.default_rng(seed).uniform(-0.1 * spacing, 0.1 * spacing, drop.shape)
     x = np.vstack([slab, drop])
@@ -297,7 +317,8 @@ PAIR_TENSION_PER_S = {2: 2.884e-4, 3: 7.580e-4}
 #: factor: the mean over four seeded sessile drops of 20 spacings radius (the suspension droplets'
 #: radius) at s = 1 m s^-2, each averaged over 1.2 s after 0.6 s of settling (:func:`contact_angle`,
 #: ``average_s=1.2``, ``seed`` 1-4), 2-D.  Standard errors of the means 0.9-2.3 deg; above a factor
-#: of 1.1 the angle hardly falls (docs/method.md).
+#: of 1.1 the angle hardly falls.  Not a static angle: a damped drop's contact line stops anywhere
+#: in a window of at least 47 deg at factor 0.9 (``start_deg`` 60 and 120; docs/method.md).
 PAIR_CONTACT_ANGLES = ((0.5, 133.3), (0.7, 107.9), (0.9, 85.2), (1.1, 66.8), (1.2, 66.1), (1.3, 63.5), (1.5, 61.9))
 
 

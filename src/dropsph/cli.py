@@ -266,6 +266,9 @@ def main(argv=None) -> int:
     p.add_argument("--seeds", type=int, default=0,
                    help="with --contact-angle: this many seeded drops per factor by the protocol of the stored "
                         "calibration (20 spacings, 1.2 s average), their mean beside the stored angle (0: one lattice drop)")
+    p.add_argument("--start-angle", type=float, default=90.0,
+                   help="with --contact-angle: the drop starts as the cap of this angle, deg (default 90: the half disc)")
+    p.add_argument("--viscosity", type=float, default=1e-3, help="with --contact-angle: the liquid's viscosity, Pa s")
     p.set_defaults(func=commands.cmd_calibrate)
     p = sub.add_parser("movie", help="render a run's snapshots to MP4 (GIF where no encoder is present)")
     p.add_argument("run", help="run folder")

@@ -108,6 +108,9 @@ def cmd_calibrate(args) -> int:
     discs = [within("--laplace", r, 3.0, 64.0, "spacings") for r in floats(args.laplace, "--laplace")]
     factors = [within("--contact-angle", f, 0.0, 10.0, "") for f in floats(args.contact_angle, "--contact-angle")]
     seeds = whole("--seeds", args.seeds, 0, 64)
+    start = within("--start-angle", args.start_angle, 0.0, 179.999, "deg")
+    viscosity = within("--viscosity", args.viscosity, 0.0, 10.0, "Pa s")
+    drop = {"viscosity": viscosity, "start_deg": start}
     sigma = flat_surface_tension(args.s, args.spacing)
     print(f"pair strength s = {args.s:g} m/s^2, spacing {args.spacing:g} m, cut-off 3.1 spacings")
     print(f"flat-surface tension (Kirkwood-Buff, lattice)   {sigma:.6g} N/m")
@@ -122,13 +125,13 @@ def cmd_calibrate(args) -> int:
               f"± {res.sigma_error_N_m:.2g} N/m")
     for f in factors:
         if seeds:
-            angles = [contact_angle(f, args.s, 20.0, args.spacing, average_s=1.2, seed=k).angle_deg
+            angles = [contact_angle(f, args.s, 20.0, args.spacing, average_s=1.2, seed=k, **drop).angle_deg
                       for k in range(1, seeds + 1)]
             error = float(np.std(angles, ddof=1) / np.sqrt(seeds)) if seeds > 1 else float("nan")
             print(f"contact angle, liquid-solid factor {f:g}, {seeds} drops of 20 spacings: {np.mean(angles):.1f} "
                   f"± {error:.1f} deg ({', '.join(f'{a:.1f}' for a in angles)}); stored {pair_contact_angle(f):.1f} deg")
             continue
-        res = contact_angle(f, args.s, spacing=args.spacing)
+        res = contact_angle(f, args.s, spacing=args.spacing, **drop)
         print(f"contact angle, liquid-solid factor {f:g}: {res.angle_deg:.1f} deg (spread {res.angle_spread_deg:.1f} deg "
               f"over {res.samples} samples; Young estimate 2f-1: {res.young_deg:.1f} deg)")
     return 0

@@ -32,6 +32,7 @@ from numba import njit, prange
 
 from ..neighbours import PairList
 from .exact_operator import exact_projection_matrix, exact_projection_operator  # noqa: F401 (the PPE's operator)
+from .krylov import csr_product, drop_weak_entries, sgs_cg, symmetric_gauss_seidel  # noqa: F401 (the solve's kernels)
 
 
 @njit(cache=True, parallel=True)
@@ -109,84 +110,6 @@ def ppe_matrix(vol, rho, pairs: PairList, eta: float, free: np.ndarray) -> sp.cs
     return (off + sp.diags(diag)).tocsr()
 
 
-@njit(cache=True, parallel=True)
-def _strong_entries(indptr, indices, data, d, drop, count, keep):
-    for i in prange(indptr.size - 1):
-        c = 0
-        for k in range(indptr[i], indptr[i + 1]):
-            jj = indices[k]
-            keep[k] = jj == i or abs(data[k]) >= drop * d[i] * d[jj]
-            c += keep[k]
-        count[i] = c
-
-
-@njit(cache=True, parallel=True)
-def _copy_kept(indptr, indices, data, keep, start, out_indices, out_data):
-    for i in prange(indptr.size - 1):
-        c = start[i]
-        for k in range(indptr[i], indptr[i + 1]):
-            if keep[k]:
-                out_indices[c] = indices[k]
-                out_data[c] = data[k]
-                c += 1
-
-
-def drop_weak_entries(A: sp.csr_matrix, drop: float) -> sp.csr_matrix:
-    """``A`` without its off-diagonal entries ``|a_ij| < drop sqrt(a_ii a_jj)`` (the diagonal
-    kept as it is): a sparser matrix of nearly the same spectrum on which a multigrid hierarchy
-    is cheaper to build and to smooth with.  About half of the exact PPE's entries (the pairs
-    near twice the kernel support) are below 0.5 % of the diagonal."""
-    A = A.tocsr()
-    n = A.shape[0]
-    d = np.sqrt(np.abs(A.diagonal()))
-    count = np.empty(n, np.int64)
-    keep = np.empty(A.nnz, np.bool_)
-    _strong_entries(A.indptr, A.indices, A.data, d, float(drop), count, keep)
-    indptr = np.zeros(n + 1, np.int64)
-    np.cumsum(count, out=indptr[1:])
-    indices = np.empty(indptr[-1], A.indices.dtype)
-    data = np.empty(indptr[-1], A.data.dtype)
-    _copy_kept(A.indptr, A.indices, A.data, keep, indptr, indices, data)
-    return sp.csr_matrix((data, indices, indptr), shape=A.shape)
-
-
-@njit(cache=True, parallel=True)
-def _csr_product(indptr, indices, data, x, out):
-    for i in prange(indptr.size - 1):
-        s = 0.0
-        for k in range(indptr[i], indptr[i + 1]):
-            s += data[k] * x[indices[k]]
-        out[i] = s
-
-
-def csr_product(A: sp.csr_matrix) -> spla.LinearOperator:
-    """``A`` (CSR) as an operator whose product runs over its rows in parallel (scipy's is serial)."""
-    indptr, indices, data = A.indptr, A.indices, A.data
-
-    def matvec(x):
-        out = np.empty(A.shape[0])
-        _csr_product(indptr, indices, data, np.ascontiguousarray(np.ravel(x), float), out)
-        return out
-
-    return spla.LinearOperator(A.shape, matvec=matvec, dtype=float)
-
-
-def symmetric_gauss_seidel(M: sp.csr_matrix) -> spla.LinearOperator:
-    """The symmetric Gauss-Seidel preconditioner of ``M``: one forward and one backward sweep
-    from zero, ``(D + U)^-1 D (D + L)^-1 r`` (symmetric positive definite for a symmetric positive
-    definite ``M``, so a preconditioner of CG; Saad, Iterative Methods for Sparse Linear Systems,
-    2003, sec 10.2)."""
-    M = M.tocsr()
-
-    def apply(r):
-        r = np.ascontiguousarray(np.ravel(r), float)
-        x = np.zeros_like(r)
-        pyamg.relaxation.relaxation.gauss_seidel(M, x, r, iterations=1, sweep="symmetric")
-        return x
-
-    return spla.LinearOperator(M.shape, matvec=apply, dtype=float)
-
-
 MATRIX_FREE_MAXITER = 200  # 46-91 on 3-D droplets of 4k to 100k particles
 
 
@@ -197,8 +120,8 @@ class PressureSolver:
     a non-symmetric matrix, warm started and preconditioned by one V-cycle of pyamg's
     smoothed-aggregation multigrid with two symmetric Gauss-Seidel sweeps before and after),
     ``"sgs"`` (conjugate gradients, warm started, preconditioned by one symmetric Gauss-Seidel
-    sweep on the matrix without its entries below ``sgs_drop`` of the diagonal, with parallel
-    products; symmetric systems only, AMG otherwise or if it does not converge) or
+    sweep on the matrix without its entries below ``sgs_drop`` of the diagonal, in compiled
+    loops, :func:`~dropsph.physics.krylov.sgs_cg`; symmetric systems only, AMG otherwise or if it does not converge) or
     ``"auto"``: direct while a symmetric ``A`` has at most ``direct_nonzeros`` non-zeros (a
     non-symmetric one at most ``direct_limit`` unknowns): exact to round-off, and the path of
     every validated 2-D result (in 2-D the sweep is faster down to 1k particles,
@@ -316,7 +239,8 @@ class PressureSolver:
 
     def _sweep_cg(self, A, b, x0) -> np.ndarray:
         M = drop_weak_entries(A, self.sgs_drop) if self.sgs_drop > 0 else A.tocsr()
-        return self._krylov(csr_product(A.tocsr()), b, x0, symmetric_gauss_seidel(M))
+        x, self.iterations = sgs_cg(A, M, b, x0, self.tol, self.maxiter)
+        return x
 
     def _iterate(self, A, b, x0, symmetric: bool, M: sp.csr_matrix) -> np.ndarray:
         smoother = ("gauss_seidel", {"sweep": "symmetric", "iterations": 2})

@@ -15,7 +15,8 @@ Inputs (one of each pair; the physical one is the case file's):
 The contact angle is the one the pair force makes on a flat slab of solid particles with a drop
 of 20 spacings radius; the suspended solids (2-4 spacings across) are smaller than the meniscus
 it describes, so it names the strength of wetting in the units of a measurement, not a
-resolved contact line (docs/method.md).
+resolved contact line; nor is it the pair force's static angle, which it has none of (a damped
+drop's contact line stops anywhere in a window of at least 47 deg; docs/method.md).
 """
 
 from __future__ import annotations
