@@ -158,8 +158,9 @@ def test_particle_shifting_evens_out_a_disordered_patch(rng):
     assert ConvexHull(x).volume < 1.02 * ConvexHull(p.x).volume  # the free surface does not swell
 
 
-def test_one_pass_exact_ppe_equals_the_sparse_product():
+def test_one_pass_exact_ppe_equals_the_sparse_product(monkeypatch):
     from dropsph.neighbours import Boundaries, build_pairs
+    from dropsph.physics.exact_operator import ROW_ROOM
     from dropsph.physics.projection import (exact_projection_matrix, exact_projection_operator, free_surface,
                                             free_surface_renormalisation)
 
@@ -188,6 +189,17 @@ def test_one_pass_exact_ppe_equals_the_sparse_product():
         assert abs(A - B).max() <= 1e-12 * abs(A).max()
         K = A[~free][:, ~free]
         assert abs(K - K.T).max() > 1e-3 * abs(K).max()
+        # the one-pass assembly writes the rows of the two passes: to the bit, whether every row
+        # fits its block's room, some are counted first, or every block overflows
+        for renormal in (None, L):
+            ref = None
+            for room in (ROW_ROOM[x.shape[1]], 3.2, 0.1):
+                monkeypatch.setitem(ROW_ROOM, x.shape[1], room)
+                B = exact_projection_operator(vol, vol * rho, rho, pairs, free, renormal)
+                got = (B.indptr, B.indices, B.data)
+                if ref is not None:
+                    assert all(np.array_equal(a, b) for a, b in zip(got, ref))
+                ref = got
 
 
 @pytest.mark.parametrize("dim", [2, 3])
