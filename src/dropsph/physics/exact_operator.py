@@ -256,6 +256,10 @@ class ExactOperator:
         return np.where(self.free, 1.0, d)
 
 
+def _index_type(size: int):
+    return np.int32 if size < np.iinfo(np.int32).max else np.int64
+
+
 def exact_projection_operator(vol, m, rho, pairs: PairList, free: np.ndarray, renormal=None) -> sp.csr_matrix:
     """The matrix ``A`` of :func:`exact_projection_matrix` assembled in one numba pass over the
     pairs instead of two sparse products (equal to round-off; tests), for the time loop: each
@@ -277,23 +281,22 @@ def exact_projection_operator(vol, m, rho, pairs: PairList, free: np.ndarray, re
     room = np.ceil(ROW_ROOM.get(pairs.dim, 6.0) * (deg + 1)).astype(np.int64)
     edges = np.array([c * n // chunks for c in range(chunks)], np.int64)
     capacity = np.r_[0, np.cumsum(np.add.reduceat(room, edges))].astype(np.int64)
-    index = np.int32 if capacity[-1] < np.iinfo(np.int32).max else np.int64
-    buffer_cols, buffer_vals = np.empty(capacity[-1], index), np.empty(capacity[-1])
+    buffer_cols, buffer_vals = np.empty(capacity[-1], _index_type(capacity[-1])), np.empty(capacity[-1])
     starts, overflow = np.zeros(n, np.int64), np.zeros(chunks, np.bool_)
     _vdg_rows_once(*args, buffer_cols, buffer_vals, starts, counts, bounds, capacity, overflow)
-    if overflow.any():
+    one_pass = not overflow.any()
+    if not one_pass:
         del buffer_cols, buffer_vals
         counts[:] = 0
         _vdg_rows(*args, np.zeros(1, np.int32), np.zeros(1), counts, counts, False, chunks)
-    row_ptr = np.cumsum(counts)
     # 32-bit indices where they fit (scipy's and SuperLU's own; a third less to read per product)
-    index = np.int32 if row_ptr[-1] < np.iinfo(np.int32).max else np.int64
-    row_ptr = row_ptr.astype(index)
-    cols, vals = np.empty(row_ptr[-1], index), np.empty(row_ptr[-1])
-    if overflow.any():
-        _vdg_rows(*args, cols, vals, row_ptr, np.zeros(n + 1, np.int64), True, chunks)
-    else:
+    row_ptr = np.cumsum(counts)
+    row_ptr = row_ptr.astype(_index_type(row_ptr[-1]))
+    cols, vals = np.empty(row_ptr[-1], row_ptr.dtype), np.empty(row_ptr[-1])
+    if one_pass:
         _gather_rows(starts, counts, row_ptr, buffer_cols, buffer_vals, cols, vals)
+    else:
+        _vdg_rows(*args, cols, vals, row_ptr, np.zeros(n + 1, np.int64), True, chunks)
     A = sp.csr_matrix((vals, cols, row_ptr), shape=(n, n))
     A.has_sorted_indices = True  # the rows were written sorted
     return A

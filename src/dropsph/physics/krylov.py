@@ -217,13 +217,12 @@ def sgs_cg(A: sp.csr_matrix, M: sp.csr_matrix, b: np.ndarray, x0: np.ndarray | N
     if n < PARALLEL_ROWS:
         it = _sgs_cg_serial(A.indptr, A.indices, A.data, M.indptr, M.indices, M.data, b, x, target, maxiter)
         return (x, it) if it >= 0 else (np.full(n, np.nan), maxiter)
+    p = np.empty(n)
     _csr_product(A.indptr, A.indices, A.data, x, q)
     np.subtract(b, q, out=r)
     if r @ r <= target:
         return x, 0
-    _sgs_sweeps(M.indptr, M.indices, M.data, r, z)
-    p = z.copy()
-    rz = float(r @ z)
+    rz = _first_direction(M.indptr, M.indices, M.data, r, z, p)
     for it in range(1, maxiter + 1):
         _csr_product(A.indptr, A.indices, A.data, p, q)
         rz, rr, alpha = _cg_step(x, r, p, q, z, M.indptr, M.indices, M.data, rz)
@@ -231,11 +230,8 @@ def sgs_cg(A: sp.csr_matrix, M: sp.csr_matrix, b: np.ndarray, x0: np.ndarray | N
             break
         if rr <= target:
             _csr_product(A.indptr, A.indices, A.data, x, q)
-            true = b - q
-            if true @ true <= target:
+            np.subtract(b, q, out=r)
+            if r @ r <= target:
                 return x, it
-            r[:] = true  # the recurrence drifted: restart from the true residual
-            _sgs_sweeps(M.indptr, M.indices, M.data, r, z)
-            p[:] = z
-            rz = float(r @ z)
+            rz = _first_direction(M.indptr, M.indices, M.data, r, z, p)  # the recurrence drifted: restart
     return np.full(n, np.nan), maxiter

@@ -277,6 +277,7 @@ class PressureSolver:
         self.iterations = len(res) - 1
         return x
 
+
 def free_surface_renormalisation(vol, pairs: PairList, free: np.ndarray) -> np.ndarray:
     """Per-particle matrices ``L`` (N, dim, dim): on free-surface particles the inverse of
     ``M_i = sum_j V_j grad_i W_ij (x_j - x_i)^T`` (Bonet & Lok 1999's gradient correction; the
