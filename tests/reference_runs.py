@@ -36,6 +36,8 @@ SHORT: dict[str, tuple[str, dict]] = {
     "suspension-large-weak": ("suspension-large-weak", _SUSPENSION),
     "suspension-small-strong": ("suspension-small-strong", _SUSPENSION),
     "suspension-small-weak": ("suspension-small-weak", _SUSPENSION),
+    "suspension-large-weak-continuum": ("suspension-large-weak-continuum",
+                                        {"geometry.radius_m": 3e-3, "run.t_end_s": 0.01, "run.output_interval_s": 0.005}),
 }
 
 

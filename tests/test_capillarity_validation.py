@@ -19,6 +19,6 @@ def test_capillarity_against_theory(tmp_path):
     path = os.environ.get("DROPSPH_CAPILLARITY_RECORD")
     record = json.loads(Path(path).read_text()) if path else validate_capillarity(tmp_path)
     names = [c["name"] for c in record["checks"]]
-    assert len(names) == 28, names
+    assert len(names) == 31, names
     failed = [c for c in record["checks"] if not c["passed"]]
     assert not failed, failed

@@ -315,10 +315,8 @@ def test_a_signal_checkpoints_the_last_step_and_resume_continues_bit_for_bit(tmp
     assert a.keys() == b.keys() and all(np.array_equal(a[k], b[k]) for k in a)
 
 
-def test_a_killed_sessile_drop_resumes_bit_for_bit(tmp_path, run_cli):
-    """The contact-line band of the wetting model is part of the checkpoint (the next step's slip)."""
-    args = ["sessile-drop", "--quiet", "--set", "run.t_end_s=0.04", "--set", "run.output_interval_s=0.002",
-            "--set", "run.snapshot_every=5", "--set", "run.checkpoint_wall_s=0.05", "--set", "solids.contact_angle_deg=120"]
+def _resumes_bit_for_bit(tmp_path, run_cli, args):
+    """Kill a run of ``args`` half way, resume it, and compare with an uninterrupted one."""
     ref = tmp_path / "uninterrupted"
     r = run_cli("run", *args, "--out", ref)
     assert r.returncode == 0, r.stderr
@@ -332,3 +330,18 @@ def test_a_killed_sessile_drop_resumes_bit_for_bit(tmp_path, run_cli):
     final, resumed = _final_fields(ref), _final_fields(out)
     for k in final:
         assert np.array_equal(resumed[k], final[k]), k
+
+
+def test_a_killed_sessile_drop_resumes_bit_for_bit(tmp_path, run_cli):
+    """The contact-line band of the wetting model is part of the checkpoint (the next step's slip)."""
+    _resumes_bit_for_bit(tmp_path, run_cli, [
+        "sessile-drop", "--quiet", "--set", "run.t_end_s=0.04", "--set", "run.output_interval_s=0.002",
+        "--set", "run.snapshot_every=5", "--set", "run.checkpoint_wall_s=0.05", "--set", "solids.contact_angle_deg=120"])
+
+
+def test_a_killed_continuum_suspension_resumes_bit_for_bit(tmp_path, run_cli):
+    """The continuum capillarity of a suspension (surface force, contact-line model on five discs) resumes
+    from its checkpoint to the same result as an uninterrupted run."""
+    _resumes_bit_for_bit(tmp_path, run_cli, [
+        "suspension-large-weak-continuum", "--quiet", "--set", "geometry.radius_m=3e-3", "--set", "run.t_end_s=0.03",
+        "--set", "run.output_interval_s=0.0025", "--set", "run.snapshot_every=4", "--set", "run.checkpoint_wall_s=0.05"])

@@ -100,3 +100,59 @@ def test_in_3d_the_angle_takes_the_2d_factor_and_the_tension_the_3d_slab():
     assert math.isnan(summary["contact_angle_deg"]) and summary["surface_tension_N_m"] == PAIR_TENSION_PER_S[2]
     with pytest.raises(CaseError, match=r"solids\.contact_angle_deg: give it or flow\.liquid_solid"):
         load_case("suspension3d-small-weak", {"solids.contact_angle_deg": 80.0})
+
+
+CONTINUUM = {"suspension-large-strong-continuum": ("suspension-large-strong", 66.1),
+             "suspension-large-weak-continuum": ("suspension-large-weak", 85.2)}
+
+
+@pytest.mark.parametrize("name", sorted(CONTINUUM))
+def test_the_continuum_cases_keep_the_paper_cases_tension_angle_and_drying_velocity(name):
+    case, (paper, angle) = load_case(name), CONTINUUM[name]
+    base = load_case(paper)
+    assert case.flow.capillarity == "continuum" and case.solids.contact_angle_deg == angle
+    assert case.liquid.surface_tension_N_m == base.liquid.surface_tension_N_m
+    g, b = case.geometry, base.geometry
+    assert g.radius_m == b.radius_m and g.solid_diameter_spacings * g.spacing_m == b.solid_diameter_spacings * b.spacing_m
+    assert g.solid_pitch_spacings * g.spacing_m == b.solid_pitch_spacings * b.spacing_m
+    assert case.drying.layers_per_s * g.spacing_m == base.drying.layers_per_s * b.spacing_m  # the same m/s
+    summary = capillarity_summary(case)
+    assert summary["capillarity_model"] == "continuum" and summary["contact_angle_deg"] == angle
+    assert math.isnan(summary["liquid_solid_factor"]) and summary["pair_strength_m_s2"] == 1.0
+    assert summary["capillary_over_drying_time"] == pytest.approx(capillarity_summary(base)["capillary_over_drying_time"])
+    assert capillarity_summary(base)["capillarity_model"] == "pair"
+    again = validate(case_data(case))  # config.toml reads back to the same model
+    assert case_data(again) == case_data(case) and again.flow.capillarity == "continuum"
+
+
+def test_the_continuum_suspension_has_the_surface_force_the_angle_and_solid_pairs_only():
+    from dropsph.particles import Phase
+    from dropsph.scenarios.suspension import build_suspension
+
+    case = load_case("suspension-large-weak-continuum", {"geometry.radius_m": 2.5e-3})
+    s = build_suspension(case)
+    m = s.models
+    assert m.surface_tension == 2.884e-4 and m.wetting.contact_angle_deg == 85.2 and m.wetting.wall_point is None
+    L, S = int(Phase.LIQUID), int(Phase.SOLID)
+    assert m.cohesion[L, L] == 0 and m.cohesion[L, S] == 0 and m.cohesion[S, L] == 0 and m.cohesion[S, S] == 1.0
+    assert s.bodies is not None and np.all(s.disc_radii >= 4.0 * s.p.spacing)
+    v0 = s.p.v.copy()
+    s.step(min(5e-3, s.stable_dt()))  # it steps, and the capillary limit holds the step
+    assert np.all(np.isfinite(s.p.x)) and not np.array_equal(s.p.v, v0)
+
+
+@pytest.mark.parametrize("sets, key", [
+    ({"geometry.dim": 3}, "flow.capillarity"),
+    ({"geometry.solid_diameter_spacings": 6}, "geometry.solid_diameter_spacings"),
+    ({"flow.liquid_solid": 0.9}, "flow.liquid_solid"),
+    ({"flow.liquid_liquid": 1.0}, "flow.liquid_liquid"),
+    ({"flow.capillarity": "csf"}, "flow.capillarity"),
+])
+def test_continuum_inputs_it_cannot_take_are_refused(sets, key):
+    with pytest.raises(CaseError, match=key.replace(".", r"\.")):
+        load_case("suspension-large-weak-continuum", sets)
+
+
+def test_the_continuum_model_takes_solids_free_droplets_of_any_size():
+    case = load_case("suspension-large-weak-continuum", {"geometry.solids": False, "geometry.solid_diameter_spacings": 2})
+    assert case.flow.capillarity == "continuum"

@@ -138,3 +138,32 @@ def test_the_sessile_drop_case_runs_from_the_command_line_and_reports_its_angle(
     summary = json.loads((out / "summary.json").read_text())
     assert summary["contact_angle_deg"] == 120.0 and summary["measured_contact_angle_deg"] > float(rows[0]["contact_angle_deg"])
     assert "contact_angle_deg = 120.0" in (out / "config.toml").read_text()
+
+
+def test_a_disc_under_a_liquid_film_has_no_contact_line_and_one_in_the_surface_has():
+    """A contact line is where liquid, solid and gas meet: a disc covered by a film (none of its
+    particles at the free surface) gets no band, however thin the film; the same disc put in the
+    surface gets its two contact lines."""
+    from dropsph.capillarity_validation import floating_disc_solver
+    from dropsph.physics.capillarity import free_surface_curvature
+
+    def band_of(solver):
+        s = solver
+        pairs = s.pairs()
+        active = s.active()
+        free = free_surface(s.flow_mass / s.p.rho, pairs) & active
+        liquid = s.p.phase == Phase.LIQUID
+        body = s.p.body
+        exposed = np.bincount(body[(body >= 0) & free], minlength=1) > 0
+        s.models.wetting.set_discs([s.bodies.X[0]], s.disc_radii, exposed)
+        kappa, normal = free_surface_curvature(s.p.x, np.where(liquid, s.flow_mass / s.p.rho, 0.0), free & liquid, pairs)
+        kinked, band = s.models.wetting.contact_line(s.p.x, liquid, free & liquid, kappa, normal, SPACING, pairs)
+        return exposed[0], band, kinked, kappa
+
+    exposed, band, _, _ = band_of(floating_disc_solver(45.0, radius_spacings=4.0))
+    assert exposed and band.sum() >= 2
+    lines = np.sign(floating_disc_solver(45.0, radius_spacings=4.0).p.x[band, 0])
+    assert set(lines) == {-1.0, 1.0}  # one each side
+    s = floating_disc_solver(45.0, radius_spacings=4.0, centre_spacings=-6.5)  # under a film of 2.5 spacings
+    exposed, band, kinked, kappa = band_of(s)
+    assert not exposed and not band.any() and np.array_equal(kinked, kappa)

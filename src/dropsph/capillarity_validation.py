@@ -37,7 +37,9 @@ Liquid drops without gravity or drying, built through :class:`~dropsph.isph.Flow
   surface of a liquid layer (60 by 24 spacings, periodic along x, no gravity, 0.1 Pa s) with
   contact angles 45°, 90°, 135° on it (:func:`floating_disc`, 40 capillary times of the disc): its
   centre's height above the far interface, averaged over the last quarter, within half a spacing
-  of ``-R cos theta`` (``R`` the disc's surface radius).
+  of ``-R cos theta`` (``R`` the disc's surface radius).  Also with a disc of 4 spacings, the
+  solids of the continuum suspensions (:mod:`~dropsph.scenarios.suspension_capillarity`), the
+  smallest the contact-line model resolves (at 2 spacings the disc sinks at 45°: docs/method.md).
 
 Every drop is water-like (998 kg m^-3), spacing 0.25 mm, SI units throughout.
 """
@@ -214,14 +216,16 @@ def floating_disc(contact_angle_deg: float, radius_spacings: float = 6.0, capill
 
 
 def floating_disc_solver(contact_angle_deg: float, radius_spacings: float = 6.0, viscosity: float = 0.1,
-                         width_spacings: int = 60, depth_spacings: int = 24) -> FlowSolver:
-    """The solver of :func:`floating_disc` at its start."""
+                         width_spacings: int = 60, depth_spacings: int = 24, centre_spacings: float = 0.0) -> FlowSolver:
+    """The solver of :func:`floating_disc` at its start (the disc's centre ``centre_spacings``
+    above the flat surface; below it, negative, the disc can be under a liquid film)."""
     half = 0.5 * width_spacings * SPACING
     pts = box((-half, -depth_spacings * SPACING), (half, 0.0), SPACING)
     pts = pts[pts[:, 0] < half - 1e-12]
     grid = box((-half, -depth_spacings * SPACING), (half, (radius_spacings + 1) * SPACING), SPACING)
-    disc = grid[np.linalg.norm(grid, axis=1) < radius_spacings * SPACING]
-    liquid = pts[np.linalg.norm(pts, axis=1) >= radius_spacings * SPACING]
+    centre = np.array([0.0, centre_spacings * SPACING])
+    disc = grid[np.linalg.norm(grid - centre, axis=1) < radius_spacings * SPACING]
+    liquid = pts[np.linalg.norm(pts - centre, axis=1) >= radius_spacings * SPACING]
     x = np.r_[liquid, disc]
     phase = np.r_[np.full(len(liquid), Phase.LIQUID), np.full(len(disc), Phase.SOLID)].astype(np.int8)
     body = np.r_[np.full(len(liquid), -1), np.zeros(len(disc), int)]
@@ -274,11 +278,12 @@ def capillarity_checks(quick: bool = False) -> tuple[list[dict], dict]:
             reported[f"contact angle {angle:g} R={radius}"] = r
             error = abs(r["angle_deg"] - angle) if math.isfinite(r["angle_deg"]) else math.inf
             checks.append(_check(f"static contact angle {angle:g} deg, 2-D drop R={radius}: |theta - theta_s| (deg)", error, 5.0))
-    for angle in (45.0, 90.0, 135.0):
-        r = floating_disc(angle)
-        reported[f"floating disc {angle:g}"] = r
-        checks.append(_check(f"floating disc R=6 spacings, {angle:g} deg: |centre height - (-R cos theta)| (spacings)",
-                             abs(r["height_spacings"] - r["expected_spacings"]), 0.5))
+    for radius, label in ((6.0, ""), (4.0, " R=4")):  # 4: the continuum suspensions' solids
+        for angle in (45.0, 90.0, 135.0):
+            r = floating_disc(angle, radius_spacings=radius)
+            reported[f"floating disc {angle:g}{label}"] = r
+            checks.append(_check(f"floating disc R={radius:g} spacings, {angle:g} deg: |centre height - (-R cos theta)| "
+                                 f"(spacings)", abs(r["height_spacings"] - r["expected_spacings"]), 0.5))
     for angle in (60.0, 120.0):
         full = reported[f"contact angle {angle:g} R=16"]
         half = settled_contact_angle(16, 90.0, angle, dt_fraction=0.5)

@@ -47,9 +47,10 @@ class Flow(_Section):
 
     density_kg_m3: float = Field(998.0, gt=0, description="liquid (and solid) density, kg/m^3")
     viscosity_Pa_s: float = Field(1e-3, gt=0, le=10, description="liquid dynamic viscosity, Pa s")
+    capillarity: Literal["pair", "continuum"] = Field("pair", description="suspension: pair = the paper's eq-22 pair force carries the surface tension and the wetting (liquid.surface_tension_N_m and solids.contact_angle_deg mapped to it by its calibrations); continuum = the balanced continuum surface force with liquid.surface_tension_N_m and the contact-line model with solids.contact_angle_deg (2-D, solids of 8 spacings across or more; the pair force then acts between solids only)")
     cohesion_m_s2: float = Field(1.0, ge=0, le=1e4, description="strength s of the pair force (eq 22) as an acceleration, m/s^2, instead of liquid.surface_tension_N_m (which maps to it); `dropsph calibrate` gives its surface tension")
     liquid_solid: float = Field(1.2, ge=0, le=10, description="liquid-solid factor of s (wetting), instead of solids.contact_angle_deg (which maps to it)")
-    solid_solid: float = Field(1.0, ge=0, le=10, description="solid-solid factor of s")
+    solid_solid: float = Field(1.0, ge=0, le=10, description="solid-solid factor of s (with flow.capillarity = continuum: of flow.cohesion_m_s2, the solids' attraction)")
     liquid_liquid: float = Field(1.0, ge=0, le=10, description="liquid-liquid factor of s")
     shifting: float = Field(0.0, ge=0, le=10, description="particle shifting coefficient (Lind et al. 2012), 0 = off")
     relax: float = Field(0.05, ge=0, le=1, description="weight of the density-invariant PPE source, which closes the vacancies left by evaporated particles (0: divergence-free projection only)")

@@ -322,7 +322,8 @@ class FlowSolver:
             mass = np.bincount(body[inb], weights=m[inb], minlength=self.bodies.count)
             centres = np.stack([np.bincount(body[inb], weights=m[inb] * x[inb, a], minlength=self.bodies.count)
                                 for a in range(x.shape[1])], axis=1) / mass[:, None]
-            self.models.wetting.set_discs(centres, self.disc_radii)
+            exposed = np.bincount(body[inb & free & active], minlength=self.bodies.count) > 0
+            self.models.wetting.set_discs(centres, self.disc_radii, exposed)
         kappa, normal = free_surface_curvature(x, np.where(liquid, vol, 0.0), lfree, pairs)
         kappa, self._band = self.models.wetting.contact_line(x, liquid, lfree, kappa, normal, self.p.spacing, pairs)
         kappa = interior_curvature(kappa, lfree, liquid, pairs)

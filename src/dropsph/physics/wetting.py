@@ -38,7 +38,9 @@ contact line:
    2003).
 
 On a rigid disc the height is the distance from its surface (the nearest solid surface of each
-particle decides), the fit window at most 1.5 disc radii, and the angle is that between the
+particle decides), a disc covered by liquid all round (none of its particles at the free surface)
+has no contact line (a liquid film over it is not one: without this the film's surface, whose
+circle does not meet the disc, took a kink of up to ``theta_s`` and pulled the film apart), the fit window at most 1.5 disc radii, and the angle is that between the
 liquid's circle (the liquid inside it for a positive curvature, outside for a negative one) and
 the disc's where they meet.  A free body also takes the liquid surface's pull at its contact
 lines, ``sigma t`` per contact line (``t`` the surface's tangent there, away from the body,
@@ -87,17 +89,19 @@ class Wetting:
             raise ValueError("wall normal: must be a non-zero 2-D vector")
         self.normal = s / np.linalg.norm(s)
         self.point = None if self.wall_point is None else np.asarray(self.wall_point, float)
-        self.centres, self.radii = np.zeros((0, 2)), np.zeros(0)
+        self.centres, self.radii, self.exposed = np.zeros((0, 2)), np.zeros(0), np.zeros(0, bool)
 
     def __getstate__(self):
         """Checkpoint state: the settings and the discs, not the last step's contact lines and
         dynamic angles (each step computes them before it uses them)."""
         return {k: v for k, v in self.__dict__.items() if k not in ("dynamic_angles", "lines")}
 
-    def set_discs(self, centres, radii) -> None:
+    def set_discs(self, centres, radii, exposed=None) -> None:
         """The rigid discs' centres (B, 2) m and radii (B,) m (solid surface, half a spacing beyond
-        the outer particle centres)."""
+        the outer particle centres) and whether each is exposed to the gas (B,) bool (None: all
+        are); a disc that is not (covered by liquid all round) has no contact line."""
         self.centres, self.radii = np.asarray(centres, float).reshape(-1, 2), np.asarray(radii, float)
+        self.exposed = np.ones(len(self.radii), bool) if exposed is None else np.asarray(exposed, bool)
 
     def height(self, x, surface=None) -> np.ndarray:
         """Distance (N,) [m] of the positions ``x`` from their solid surface: ``surface`` (N,) -1 the
@@ -142,7 +146,11 @@ class Wetting:
         near = [np.asarray(tree.query_ball_point(x[c], r)) for c, r in zip(cand, radius)]
         near = [hood[surface[hood] == surface[a]] for a, hood in enumerate(near)]
         width = self.band_width_spacings * spacing
-        for a in np.flatnonzero(h < self.band_spacings * spacing):
+        exposed = getattr(self, "exposed", None)  # None for a checkpoint written without it: all
+        lined = surface < 0 if exposed is not None else np.ones(len(cand), bool)
+        if exposed is not None:
+            lined[surface >= 0] = exposed[surface[surface >= 0]]
+        for a in np.flatnonzero((h < self.band_spacings * spacing) & lined):
             if h[a] < h[near[a]].min() + width:
                 band[cand[a]] = True
         theta_s = math.radians(self.contact_angle_deg)

@@ -4,7 +4,9 @@ A disc of liquid particles on a square lattice (spacing ``l0``) with solid discs
 diameter placed on a coarser square lattice (pitch) inside it; each solid disc is one rigid body
 of the same density as the liquid.  Cohesion and wetting by the pair force of eq 22 with strength
 ``s`` [m s^-2] and the phase-pair factors, given as a surface tension and a contact angle
-(:mod:`~dropsph.scenarios.suspension_capillarity`) or as ``s`` and the factors; drying with the paper's scaling (``layers`` particle
+(:mod:`~dropsph.scenarios.suspension_capillarity`) or as ``s`` and the factors, or, with
+``flow.capillarity = "continuum"``, by the balanced continuum surface force with a resolved
+contact angle on every disc (2-D, discs of 8 spacings or more); drying with the paper's scaling (``layers`` particle
 layers per second from a flat surface); moving particles by :class:`~dropsph.isph.FlowSolver`.
 ``geometry.solids = false`` leaves the solids out (the liquid disc: the drying-rate control).
 Seeded random initial states (``[random]``, what the members of an ensemble vary): the solid
@@ -33,7 +35,7 @@ start's), ``radial_solid_fraction`` (per spacing-wide shell, ``r_over_R``); and 
 against the drying (:func:`~dropsph.scenarios.suspension_capillarity.capillarity_summary`):
 ``surface_tension_N_m``, ``pair_strength_m_s2``, ``liquid_solid_factor``, ``contact_angle_deg``, ``drying_velocity_m_s``,
 ``capillary_number`` (``mu U / sigma``), ``capillary_time_s`` (``sqrt(rho R^3 / sigma)``) and
-``capillary_over_drying_time`` (over ``R / U``), and the same with water's surface tension
+``capillary_over_drying_time`` (over ``R / U``), ``capillarity_model`` (``pair`` or ``continuum``), and the same with water's surface tension
 (``water_...``).
 """
 
@@ -51,8 +53,10 @@ from ..particles import Particles, Phase
 from ..physics.evaporation import ScaledEvaporation, scaled_flux
 from ..physics.pairwise import strength_table
 from ..physics.surface import surface_areas
+from ..physics.wetting import Wetting
 from .base import ALL, CaseJob, Scenario, check_radius_spacings
-from .suspension_capillarity import capillarity_sections, capillarity_summary, check_capillarity, pair_parameters
+from .suspension_capillarity import (capillarity_sections, capillarity_summary, check_capillarity, continuum,
+                                     pair_parameters, surface_tension)
 from .suspension_drying import (TRANSFER_SECTIONS, check_drying, drying_sections, transfer_evaporation, transfer_headline,
                                 transfer_state)
 
@@ -150,22 +154,31 @@ def suspension_droplet(radius_spacings: float = 20.0, spacing: float = 0.25e-3, 
                        solid_solid: float = 1.0, liquid_liquid: float = 1.0, density: float = 998.0,
                        viscosity: float = 1e-3, layers_per_s: float = 5.0, shifting: float = 0.0,
                        relax: float = 0.0, cutoff_spacings: float = 3.1, solids: bool = True, placement: str = "lattice",
-                       jitter_spacings: float = 0.0, seed: int | None = None, dim: int = 2) -> FlowSolver:
+                       jitter_spacings: float = 0.0, seed: int | None = None, dim: int = 2,
+                       surface_tension: float = 0.0, contact_angle_deg: float = 90.0) -> FlowSolver:
     """A ready-to-run :class:`~dropsph.isph.FlowSolver` of a suspension droplet (``dim`` 2: disc,
     3: sphere).
 
     Lengths in spacings except ``spacing`` [m]; ``cohesion`` is ``s`` [m s^-2]; ``liquid_solid``,
     ``solid_solid``, ``liquid_liquid`` its phase-pair factors; ``density`` kg m^-3, ``viscosity``
     Pa s; ``layers_per_s`` the drying-rate scaling (0: no drying); ``solids``, ``placement``,
-    ``jitter_spacings``, ``seed`` and ``dim`` as in :func:`suspension_particles`."""
+    ``jitter_spacings``, ``seed`` and ``dim`` as in :func:`suspension_particles`.
+    ``surface_tension`` > 0 [N/m]: the continuum capillarity instead of the pair force's
+    (:mod:`~dropsph.scenarios.suspension_capillarity`): the balanced surface force with the
+    contact angle ``contact_angle_deg`` on every disc, the pair force between solids only."""
     p = suspension_particles(radius_spacings, spacing, solid_diameter_spacings, solid_pitch_spacings, density, solids=solids,
                              placement=placement, jitter_spacings=jitter_spacings, seed=seed, dim=dim)
     evaporation = (ScaledEvaporation(flux=scaled_flux(spacing, density, layers=layers_per_s), cutoff_spacings=cutoff_spacings)
                    if layers_per_s > 0 else None)
+    wetting = None
+    if surface_tension > 0:
+        liquid_liquid = liquid_solid = 0.0
+        wetting = Wetting(contact_angle_deg, wall_point=None)
     models = FlowModels(density=density, viscosity=viscosity, shifting=shifting, relax=relax,
                         cohesion=strength_table(cohesion, liquid_liquid=liquid_liquid, solid_solid=solid_solid,
                                                 liquid_solid=liquid_solid),
-                        evaporation=evaporation, cutoff_spacings=cutoff_spacings)
+                        evaporation=evaporation, cutoff_spacings=cutoff_spacings, surface_tension=surface_tension,
+                        wetting=wetting)
     return FlowSolver(p, models)
 
 
@@ -181,7 +194,9 @@ def build_suspension(case: Case) -> FlowSolver:
         solid_solid=f.solid_solid, liquid_liquid=f.liquid_liquid, density=f.density_kg_m3, viscosity=f.viscosity_Pa_s,
         layers_per_s=0.0 if transfer else case.drying.layers_per_s, shifting=f.shifting, relax=f.relax,
         cutoff_spacings=case.numerics.cutoff_spacings, solids=g.solids, placement=r.solid_placement,
-        jitter_spacings=r.jitter_spacings, seed=r.seed, dim=g.dim)
+        jitter_spacings=r.jitter_spacings, seed=r.seed, dim=g.dim,
+        surface_tension=surface_tension(case) if continuum(case) else 0.0,
+        contact_angle_deg=case.solids.contact_angle_deg)
     if transfer:
         solver.models.evaporation = transfer_evaporation(case)
         solver.p.T = np.full(solver.p.n, float(case.initial.temperature_K))
