@@ -1,6 +1,7 @@
-"""Short versions of every built-in case, for the reference-output test (tests/test_reference_outputs.py).
+"""Short versions of built-in cases and of the continuum-capillarity example (docs/examples),
+for the reference-output test (tests/test_reference_outputs.py).
 
-Each entry is a built-in case with overrides that keep a few output intervals; the reference
+Each entry is a case with overrides that keep a few output intervals; the reference
 files in ``tests/data/reference/<label>/`` (``history.csv`` and ``final.npz``, the fields of the
 last snapshot) were written by ``python tests/make_references.py``.  A change that must not move
 results is checked against them.
@@ -36,7 +37,8 @@ SHORT: dict[str, tuple[str, dict]] = {
     "suspension-large-weak": ("suspension-large-weak", _SUSPENSION),
     "suspension-small-strong": ("suspension-small-strong", _SUSPENSION),
     "suspension-small-weak": ("suspension-small-weak", _SUSPENSION),
-    "suspension-large-weak-continuum": ("suspension-large-weak-continuum",
+    "suspension-large-weak-continuum": (str(Path(__file__).resolve().parents[1] / "docs" / "examples" /
+                                            "suspension-large-weak-continuum.toml"),
                                         {"geometry.radius_m": 3e-3, "run.t_end_s": 0.01, "run.output_interval_s": 0.005}),
 }
 

@@ -343,5 +343,5 @@ def test_a_killed_continuum_suspension_resumes_bit_for_bit(tmp_path, run_cli):
     """The continuum capillarity of a suspension (surface force, contact-line model on five discs) resumes
     from its checkpoint to the same result as an uninterrupted run."""
     _resumes_bit_for_bit(tmp_path, run_cli, [
-        "suspension-large-weak-continuum", "--quiet", "--set", "geometry.radius_m=3e-3", "--set", "run.t_end_s=0.03",
+        str(Path(__file__).resolve().parents[1] / "docs" / "examples" / "suspension-large-weak-continuum.toml"), "--quiet", "--set", "geometry.radius_m=3e-3", "--set", "run.t_end_s=0.03",
         "--set", "run.output_interval_s=0.0025", "--set", "run.snapshot_every=4", "--set", "run.checkpoint_wall_s=0.05"])

@@ -2,6 +2,7 @@
 force by its calibrations (dropsph.calibrate, dropsph.scenarios.suspension_capillarity)."""
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -102,13 +103,15 @@ def test_in_3d_the_angle_takes_the_2d_factor_and_the_tension_the_3d_slab():
         load_case("suspension3d-small-weak", {"solids.contact_angle_deg": 80.0})
 
 
+EXAMPLES = Path(__file__).resolve().parents[1] / "docs" / "examples"
+WEAK_CONTINUUM = str(EXAMPLES / "suspension-large-weak-continuum.toml")
 CONTINUUM = {"suspension-large-strong-continuum": ("suspension-large-strong", 66.1),
              "suspension-large-weak-continuum": ("suspension-large-weak", 85.2)}
 
 
 @pytest.mark.parametrize("name", sorted(CONTINUUM))
-def test_the_continuum_cases_keep_the_paper_cases_tension_angle_and_drying_velocity(name):
-    case, (paper, angle) = load_case(name), CONTINUUM[name]
+def test_the_continuum_examples_keep_the_paper_cases_tension_angle_and_drying_velocity(name):
+    case, (paper, angle) = load_case(str(EXAMPLES / f"{name}.toml")), CONTINUUM[name]
     base = load_case(paper)
     assert case.flow.capillarity == "continuum" and case.solids.contact_angle_deg == angle
     assert case.liquid.surface_tension_N_m == base.liquid.surface_tension_N_m
@@ -129,7 +132,7 @@ def test_the_continuum_suspension_has_the_surface_force_the_angle_and_solid_pair
     from dropsph.particles import Phase
     from dropsph.scenarios.suspension import build_suspension
 
-    case = load_case("suspension-large-weak-continuum", {"geometry.radius_m": 2.5e-3})
+    case = load_case(WEAK_CONTINUUM, {"geometry.radius_m": 2.5e-3})
     s = build_suspension(case)
     m = s.models
     assert m.surface_tension == 2.884e-4 and m.wetting.contact_angle_deg == 85.2 and m.wetting.wall_point is None
@@ -150,9 +153,27 @@ def test_the_continuum_suspension_has_the_surface_force_the_angle_and_solid_pair
 ])
 def test_continuum_inputs_it_cannot_take_are_refused(sets, key):
     with pytest.raises(CaseError, match=key.replace(".", r"\.")):
-        load_case("suspension-large-weak-continuum", sets)
+        load_case(WEAK_CONTINUUM, sets)
 
 
 def test_the_continuum_model_takes_solids_free_droplets_of_any_size():
-    case = load_case("suspension-large-weak-continuum", {"geometry.solids": False, "geometry.solid_diameter_spacings": 2})
+    case = load_case(WEAK_CONTINUUM, {"geometry.solids": False, "geometry.solid_diameter_spacings": 2})
     assert case.flow.capillarity == "continuum"
+
+
+def test_with_the_surface_force_the_density_source_leaves_the_surface_band_alone():
+    """A water-viscosity drop at rest (no drying) under the continuum model with the suspensions'
+    density-invariant source (relax 0.05): the source acts only where the kernel sees no free
+    surface, and the drop stays below 5 % of its capillary speed over 0.1 s (with the source on
+    the surface band too it reached 18 %, and shed a particle by 0.4 s)."""
+    from dropsph.scenarios.suspension import build_suspension
+
+    case = load_case(WEAK_CONTINUUM, {"geometry.solids": False, "geometry.radius_m": 2.5e-3,
+                                                          "drying.layers_per_s": 0.0})
+    assert case.flow.relax == 0.05 and case.flow.viscosity_Pa_s == 1e-3
+    s = build_suspension(case)
+    while s.t < 0.1:
+        s.step(min(5e-3, s.stable_dt(), 0.1 + 1e-12 - s.t))
+    speed = math.sqrt(np.mean(np.sum(s.p.v**2, axis=1)))
+    capillary = math.sqrt(case.liquid.surface_tension_N_m / (case.flow.density_kg_m3 * case.geometry.radius_m))
+    assert speed < 0.05 * capillary, speed / capillary

@@ -58,14 +58,23 @@ from .threads import serial_blas
 RELAX_MIN_STEP = 2.5e-4
 
 
+def _near_free_surface(pairs, free: np.ndarray) -> np.ndarray:
+    """Particles (N,) bool with a free-surface particle in their support, or on the surface: where
+    the density sum is short by the kernel's truncation, not by a vacancy."""
+    return free | (np.bincount(pairs.i, weights=free[pairs.j].astype(float), minlength=pairs.n) > 0)
+
+
 @dataclass
 class FlowModels:
     """Flow settings: ``density`` kg m^-dim (rest density of the liquid), ``viscosity`` Pa s,
     ``body_force`` (dim,) m s^-2, ``cohesion`` phase-pair strength table m s^-2 (eq 22) or None,
     ``cutoff_spacings``, ``relax`` weight of the density-invariant source (the fraction of the
     density error it corrects per step; for steps below :data:`RELAX_MIN_STEP` scaled down with the
-    step, so that its velocity, which grows as 1/dt, stays bounded), ``free_surface_threshold``
-    (fraction of ``dim`` for ``div r``), ``tol``: relative residual of an iterative PPE solve
+    step, so that its velocity, which grows as 1/dt, stays bounded; with a surface tension only on
+    particles without a free-surface particle in their support: nearer the surface the density sum
+    is short by the kernel's truncation, which no force holds against there, and correcting it
+    stirred a drop at rest to 37 % of its capillary velocity and shed particles),
+    ``free_surface_threshold`` (fraction of ``dim`` for ``div r``), ``tol``: relative residual of an iterative PPE solve
     (:class:`~dropsph.physics.projection.PressureSolver`; for the exact projection the divergence
     left after it relative to the predictor's; the direct solve, taken for small systems, is
     exact); ``ppe``: ``"exact"`` (the PPE
@@ -236,7 +245,10 @@ class FlowSolver:
             rho_star = density_summation(self.flow_mass, pairs_s)
             # the fraction relax of the density error per step, at most at the rate relax / RELAX_MIN_STEP
             weight = m.relax * min(1.0, dt / RELAX_MIN_STEP)
-            rhs = rhs + weight * (p.rho - rho_star) / (p.rho * dt * dt)
+            error = p.rho - rho_star
+            if m.surface_tension > 0:
+                error = np.where(_near_free_surface(pairs_s, free & active), 0.0, error)
+            rhs = rhs + weight * error / (p.rho * dt * dt)
         if m.ppe not in ("exact", "shao-lo"):
             raise ValueError(f"ppe must be 'exact' or 'shao-lo', got {m.ppe!r}")
         b = np.where(free, 0.0, -vol * rhs)
