@@ -167,3 +167,27 @@ def test_a_disc_under_a_liquid_film_has_no_contact_line_and_one_in_the_surface_h
     s = floating_disc_solver(45.0, radius_spacings=4.0, centre_spacings=-6.5)  # under a film of 2.5 spacings
     exposed, band, kinked, kappa = band_of(s)
     assert not exposed and not band.any() and np.array_equal(kinked, kappa)
+
+
+def test_the_lens_and_the_equilibrium_distance_of_a_disc_at_a_drop():
+    from dropsph.capillarity_validation import disc_at_drop_distance, disc_at_drop_solver, lens_area
+
+    r1, r2, d = 1.0, 0.6, 1.1
+    g = np.linspace(-1.2, 1.8, 1501)
+    X, Y = np.meshgrid(g, g)
+    inside = (X**2 + Y**2 < r1**2) & ((X - d) ** 2 + Y**2 < r2**2)
+    assert lens_area(r1, r2, d) == pytest.approx(inside.sum() * (g[1] - g[0]) ** 2, rel=2e-3)
+    assert lens_area(r1, r2, 2.0) == 0.0 and lens_area(r1, r2, 0.1) == pytest.approx(math.pi * 0.36)
+    area, r = 1000.0, 4.0
+    for angle in (45.0, 90.0, 135.0):
+        dist = disc_at_drop_distance(area, r, angle)
+        c = math.cos(math.radians(angle))
+        # the drop's circle meeting the disc at the angle, holding the liquid's area
+        rho = c * r + math.sqrt((c * r) ** 2 - r * r + dist * dist)
+        assert rho * rho + r * r - 2 * rho * r * c == pytest.approx(dist * dist, rel=1e-9)
+        assert math.pi * rho**2 - lens_area(rho, r, dist) == pytest.approx(area, rel=1e-9)
+    assert disc_at_drop_distance(area, r, 45.0) < disc_at_drop_distance(area, r, 90.0) < disc_at_drop_distance(area, r, 135.0)
+    s = disc_at_drop_solver(90.0)
+    disc = s.p.body == 0
+    assert disc.sum() > 40 and abs(s.bodies.X[0, 1] / SPACING - 20.0) < 0.5 and abs(s.bodies.X[0, 0]) < 1e-9
+    assert np.all(np.linalg.norm(s.p.x[~disc] - s.bodies.X[0], axis=1) >= 4.0 * SPACING - 1e-12)

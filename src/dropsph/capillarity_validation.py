@@ -40,6 +40,10 @@ Liquid drops without gravity or drying, built through :class:`~dropsph.isph.Flow
   of ``-R cos theta`` (``R`` the disc's surface radius).  Also with a disc of 4 spacings, the
   solids of the continuum suspensions (:mod:`~dropsph.scenarios.suspension_capillarity`), the
   smallest the contact-line model resolves (at 2 spacings the disc sinks at 45°: docs/method.md).
+* **Disc at a drop** (reported, not a check).  The disc of 4 spacings centred on the surface of a
+  drop of 20 (:func:`disc_at_drop`, 0.1 Pa s, 40 capillary times of the disc): the distance of its
+  centre from the drop circle's centre against the circles' equilibrium geometry
+  (:func:`disc_at_drop_distance`), the contact-line model's open limit on a curved surface.
 
 Every drop is water-like (998 kg m^-3), spacing 0.25 mm, SI units throughout.
 """
@@ -51,6 +55,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from scipy.optimize import brentq
 
 from .isph import FlowModels, FlowSolver
 from .lattice import ball, box
@@ -198,21 +203,31 @@ def floating_disc(contact_angle_deg: float, radius_spacings: float = 6.0, capill
     surface_radius = float(s.disc_radii[0])
     is_liquid = s.p.phase == Phase.LIQUID
     t_end = capillary_times * laplace_time(DENSITY, radius_spacings * SPACING, SIGMA)
-    heights = []
 
-    def sample(sv):
-        if sv.t < 0.75 * t_end:
-            return
+    def height(sv):
         centre = sv.bodies.X[0]
         dx = (sv.p.x[:, 0] - centre[0] + half) % (2 * half) - half
         top = sv.last["free"] & is_liquid & (np.abs(dx) > 3 * surface_radius) & (sv.p.x[:, 1] > -0.5 * depth_spacings * SPACING)
-        heights.append((centre[1] - (np.median(sv.p.x[top, 1]) + 0.5 * SPACING)) / SPACING)
+        return (centre[1] - (np.median(sv.p.x[top, 1]) + 0.5 * SPACING)) / SPACING
+
+    mean, spread, wall = _last_quarter(s, t_end, height)
+    return {"height_spacings": mean, "range_spacings": spread,
+            "expected_spacings": -surface_radius / SPACING * math.cos(math.radians(contact_angle_deg)),
+            "steps": s.steps, "wall_s": wall}
+
+
+def _last_quarter(solver: FlowSolver, t_end: float, measure) -> tuple[float, float, float]:
+    """Run ``solver`` to ``t_end`` [s]; the mean and the range of ``measure(solver)`` after each
+    step of the last quarter, and the wall time [s]."""
+    values = []
+
+    def sample(sv):
+        if sv.t >= 0.75 * t_end:
+            values.append(float(measure(sv)))
 
     t0 = time.perf_counter()
-    advance(s, t_end, every=sample)
-    return {"height_spacings": float(np.mean(heights)), "range_spacings": float(np.ptp(heights)),
-            "expected_spacings": -surface_radius / SPACING * math.cos(math.radians(contact_angle_deg)),
-            "steps": s.steps, "wall_s": time.perf_counter() - t0}
+    advance(solver, t_end, every=sample)
+    return float(np.mean(values)), float(np.ptp(values)), time.perf_counter() - t0
 
 
 def floating_disc_solver(contact_angle_deg: float, radius_spacings: float = 6.0, viscosity: float = 0.1,
@@ -233,6 +248,77 @@ def floating_disc_solver(contact_angle_deg: float, radius_spacings: float = 6.0,
     models = FlowModels(density=DENSITY, viscosity=viscosity, surface_tension=SIGMA,
                         wetting=Wetting(contact_angle_deg, wall_point=None))
     return FlowSolver(p, models, Boundaries(periodic=((0, -half, half),)))
+
+
+def disc_at_drop_solver(contact_angle_deg: float, drop_spacings: float = 20.0, disc_spacings: float = 4.0,
+                        viscosity: float = 0.1) -> FlowSolver:
+    """A drop of ``drop_spacings`` radius on the lattice with a rigid disc of ``disc_spacings``
+    centred on its surface (the liquid where the disc is left out), no gravity, the contact angle
+    ``contact_angle_deg`` on the disc (:class:`~dropsph.physics.wetting.Wetting`)."""
+    x = ball(drop_spacings * SPACING, SPACING, 2)
+    centre = np.array([0.0, drop_spacings * SPACING])
+    grid = ball((drop_spacings + disc_spacings + 2) * SPACING, SPACING, 2)
+    disc = grid[np.linalg.norm(grid - centre, axis=1) < disc_spacings * SPACING]
+    liquid = x[np.linalg.norm(x - centre, axis=1) >= disc_spacings * SPACING]
+    phase = np.r_[np.full(len(liquid), Phase.LIQUID), np.full(len(disc), Phase.SOLID)].astype(np.int8)
+    body = np.r_[np.full(len(liquid), -1), np.zeros(len(disc), int)]
+    p = Particles.from_arrays(np.r_[liquid, disc], phase, SPACING, 300.0, DENSITY, body=body)
+    models = FlowModels(density=DENSITY, viscosity=viscosity, surface_tension=SIGMA,
+                        wetting=Wetting(contact_angle_deg, wall_point=None))
+    return FlowSolver(p, models)
+
+
+def lens_area(r1: float, r2: float, d: float) -> float:
+    """Area [m^2] common to two discs of radii ``r1``, ``r2`` [m] whose centres are ``d`` [m] apart."""
+    if d >= r1 + r2:
+        return 0.0
+    if d <= abs(r1 - r2):
+        return math.pi * min(r1, r2) ** 2
+    a1 = r1 * r1 * math.acos((d * d + r1 * r1 - r2 * r2) / (2.0 * d * r1))
+    a2 = r2 * r2 * math.acos((d * d + r2 * r2 - r1 * r1) / (2.0 * d * r2))
+    return a1 + a2 - 0.5 * math.sqrt((-d + r1 + r2) * (d + r1 - r2) * (d - r1 + r2) * (d + r1 + r2))
+
+
+def disc_at_drop_distance(area: float, disc_radius: float, contact_angle_deg: float) -> float:
+    """Distance [m] from the centre of a drop's circle to the centre of a disc of ``disc_radius``
+    [m] in its surface at equilibrium: the circle of radius ``rho`` meets the disc at the contact
+    angle, ``cos theta = (rho^2 + r^2 - d^2) / (2 rho r)`` (the angle in the liquid between the two
+    circles), and the liquid's ``area`` [m^2] is the circle's less the lens it shares with the disc."""
+    r, c = disc_radius, math.cos(math.radians(contact_angle_deg))
+
+    def distance(rho):
+        return math.sqrt(rho * rho + r * r - 2.0 * rho * r * c)
+
+    def excess(rho):
+        return math.pi * rho * rho - lens_area(rho, r, distance(rho)) - area
+
+    rho = brentq(excess, 0.5 * math.sqrt(area / math.pi), 2.0 * math.sqrt(area / math.pi) + r, xtol=1e-12 * r)
+    return distance(rho)
+
+
+def disc_at_drop(contact_angle_deg: float, drop_spacings: float = 20.0, disc_spacings: float = 4.0,
+                 capillary_times: float = 40.0, viscosity: float = 0.1) -> dict:
+    """The disc of :func:`disc_at_drop_solver` run for ``capillary_times`` of the disc's
+    ``sqrt(rho R^3 / sigma)``: the distance of its centre from the centre of the circle fitted
+    (algebraically) to the free-surface liquid particles more than two disc radii from it,
+    averaged over the last quarter, its range there, and
+    :func:`disc_at_drop_distance` for the liquid's lattice area (spacings)."""
+    s = disc_at_drop_solver(contact_angle_deg, drop_spacings, disc_spacings, viscosity)
+    is_liquid = s.p.phase == Phase.LIQUID
+    radius = float(s.disc_radii[0])
+    t_end = capillary_times * laplace_time(DENSITY, disc_spacings * SPACING, SIGMA)
+
+    def distance(sv):
+        disc = sv.bodies.X[0]
+        pts = sv.p.x[sv.last["free"] & is_liquid]
+        pts = pts[np.linalg.norm(pts - disc, axis=1) > 2.0 * radius]
+        coef = np.linalg.lstsq(np.c_[pts, np.ones(len(pts))], -(pts**2).sum(axis=1), rcond=None)[0]
+        return np.linalg.norm(disc + 0.5 * coef[:2]) / SPACING
+
+    mean, spread, wall = _last_quarter(s, t_end, distance)
+    expected = disc_at_drop_distance(np.count_nonzero(is_liquid) * SPACING**2, radius, contact_angle_deg)
+    return {"distance_spacings": mean, "range_spacings": spread, "expected_spacings": expected / SPACING,
+            "steps": s.steps, "wall_s": wall}
 
 
 def _check(name, measured, limit, **extra):
@@ -284,6 +370,8 @@ def capillarity_checks(quick: bool = False) -> tuple[list[dict], dict]:
             reported[f"floating disc {angle:g}{label}"] = r
             checks.append(_check(f"floating disc R={radius:g} spacings, {angle:g} deg: |centre height - (-R cos theta)| "
                                  f"(spacings)", abs(r["height_spacings"] - r["expected_spacings"]), 0.5))
+    for angle in (45.0, 90.0, 135.0):  # reported, not checked: the open limit of the disc's force (docs/method.md)
+        reported[f"disc at a drop {angle:g}"] = disc_at_drop(angle)
     for angle in (60.0, 120.0):
         full = reported[f"contact angle {angle:g} R=16"]
         half = settled_contact_angle(16, 90.0, angle, dt_fraction=0.5)
