@@ -241,13 +241,19 @@ def floating_disc_solver(contact_angle_deg: float, radius_spacings: float = 6.0,
     centre = np.array([0.0, centre_spacings * SPACING])
     disc = grid[np.linalg.norm(grid - centre, axis=1) < radius_spacings * SPACING]
     liquid = pts[np.linalg.norm(pts - centre, axis=1) >= radius_spacings * SPACING]
-    x = np.r_[liquid, disc]
+    return _disc_in_liquid(liquid, disc, contact_angle_deg, viscosity, Boundaries(periodic=((0, -half, half),)))
+
+
+def _disc_in_liquid(liquid, disc, contact_angle_deg: float, viscosity: float,
+                    boundaries: Boundaries = Boundaries()) -> FlowSolver:
+    """Liquid particles at ``liquid`` (n, 2) m and one rigid disc of particles at ``disc`` with the
+    contact angle ``contact_angle_deg`` on it, water's surface tension, ``viscosity`` Pa s."""
     phase = np.r_[np.full(len(liquid), Phase.LIQUID), np.full(len(disc), Phase.SOLID)].astype(np.int8)
     body = np.r_[np.full(len(liquid), -1), np.zeros(len(disc), int)]
-    p = Particles.from_arrays(x, phase, SPACING, 300.0, DENSITY, body=body)
+    p = Particles.from_arrays(np.r_[liquid, disc], phase, SPACING, 300.0, DENSITY, body=body)
     models = FlowModels(density=DENSITY, viscosity=viscosity, surface_tension=SIGMA,
                         wetting=Wetting(contact_angle_deg, wall_point=None))
-    return FlowSolver(p, models, Boundaries(periodic=((0, -half, half),)))
+    return FlowSolver(p, models, boundaries)
 
 
 def disc_at_drop_solver(contact_angle_deg: float, drop_spacings: float = 20.0, disc_spacings: float = 4.0,
@@ -260,12 +266,7 @@ def disc_at_drop_solver(contact_angle_deg: float, drop_spacings: float = 20.0, d
     grid = ball((drop_spacings + disc_spacings + 2) * SPACING, SPACING, 2)
     disc = grid[np.linalg.norm(grid - centre, axis=1) < disc_spacings * SPACING]
     liquid = x[np.linalg.norm(x - centre, axis=1) >= disc_spacings * SPACING]
-    phase = np.r_[np.full(len(liquid), Phase.LIQUID), np.full(len(disc), Phase.SOLID)].astype(np.int8)
-    body = np.r_[np.full(len(liquid), -1), np.zeros(len(disc), int)]
-    p = Particles.from_arrays(np.r_[liquid, disc], phase, SPACING, 300.0, DENSITY, body=body)
-    models = FlowModels(density=DENSITY, viscosity=viscosity, surface_tension=SIGMA,
-                        wetting=Wetting(contact_angle_deg, wall_point=None))
-    return FlowSolver(p, models)
+    return _disc_in_liquid(liquid, disc, contact_angle_deg, viscosity)
 
 
 def lens_area(r1: float, r2: float, d: float) -> float:

@@ -33,7 +33,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .kernels import smoothing_length
-from .neighbours import Boundaries, connected_groups
+from .neighbours import Boundaries, connected_groups, within_reach
 from .verlet import VerletList
 from .operators import density_summation
 from .particles import Particles, Phase
@@ -56,12 +56,6 @@ from .threads import serial_blas
 #: a run with shorter steps (a strong pair force) relaxes its density error at the rate
 #: ``relax / RELAX_MIN_STEP``.
 RELAX_MIN_STEP = 2.5e-4
-
-
-def _near_free_surface(pairs, free: np.ndarray) -> np.ndarray:
-    """Particles (N,) bool with a free-surface particle in their support, or on the surface: where
-    the density sum is short by the kernel's truncation, not by a vacancy."""
-    return free | (np.bincount(pairs.i, weights=free[pairs.j].astype(float), minlength=pairs.n) > 0)
 
 
 @dataclass
@@ -246,8 +240,8 @@ class FlowSolver:
             # the fraction relax of the density error per step, at most at the rate relax / RELAX_MIN_STEP
             weight = m.relax * min(1.0, dt / RELAX_MIN_STEP)
             error = p.rho - rho_star
-            if m.surface_tension > 0:
-                error = np.where(_near_free_surface(pairs_s, free & active), 0.0, error)
+            if m.surface_tension > 0:  # near the surface the sum is short by the kernel's truncation
+                error = np.where(within_reach(pairs_s, free & active), 0.0, error)
             rhs = rhs + weight * error / (p.rho * dt * dt)
         if m.ppe not in ("exact", "shao-lo"):
             raise ValueError(f"ppe must be 'exact' or 'shao-lo', got {m.ppe!r}")

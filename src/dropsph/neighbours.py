@@ -314,6 +314,12 @@ def _pair_list(x, g: Ghosts, indptr, jext, h, boundaries, active) -> PairList:
                     boundaries=boundaries)
 
 
+def within_reach(pairs: PairList, mask: np.ndarray) -> np.ndarray:
+    """Particles (N,) bool in ``mask`` or with a ``mask`` particle in their support."""
+    mask = np.asarray(mask, bool)
+    return mask | (np.bincount(pairs.i, weights=mask[pairs.j].astype(float), minlength=pairs.n) > 0)
+
+
 def connected_groups(pairs: PairList, present: np.ndarray) -> tuple[int, np.ndarray]:
     """The connected groups of the ``present`` (N,) particles: two are in one group when a chain of
     neighbour pairs (within the kernel support, mirror and periodic images included) joins them.

@@ -40,7 +40,8 @@ contact line:
 On a rigid disc the height is the distance from its surface (the nearest solid surface of each
 particle decides), a disc covered by liquid all round (none of its particles at the free surface)
 has no contact line (a liquid film over it is not one: without this the film's surface, whose
-circle does not meet the disc, took a kink of up to ``theta_s`` and pulled the film apart), the fit window at most 1.5 disc radii, and the angle is that between the
+circle does not meet the disc, took a kink of up to ``theta_s`` and pulled the film apart), the
+fit window at most 1.5 disc radii, and the angle is that between the
 liquid's circle (the liquid inside it for a positive curvature, outside for a negative one) and
 the disc's where they meet.  A free body also takes the liquid surface's pull at its contact
 lines, ``sigma t`` per contact line (``t`` the surface's tangent there, away from the body,
@@ -61,7 +62,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
-from ..neighbours import PairList
+from ..neighbours import PairList, within_reach
 
 
 @dataclass
@@ -146,10 +147,8 @@ class Wetting:
         near = [np.asarray(tree.query_ball_point(x[c], r)) for c, r in zip(cand, radius)]
         near = [hood[surface[hood] == surface[a]] for a, hood in enumerate(near)]
         width = self.band_width_spacings * spacing
-        exposed = getattr(self, "exposed", None)  # None for a checkpoint written without it: all
-        lined = surface < 0 if exposed is not None else np.ones(len(cand), bool)
-        if exposed is not None:
-            lined[surface >= 0] = exposed[surface[surface >= 0]]
+        # the wall always has its contact lines, a disc only while exposed (set_discs runs first)
+        lined = (surface < 0) | self.exposed[np.maximum(surface, 0)] if self.radii.size else surface < 0
         for a in np.flatnonzero((h < self.band_spacings * spacing) & lined):
             if h[a] < h[near[a]].min() + width:
                 band[cand[a]] = True
@@ -240,8 +239,7 @@ class Wetting:
         """Step 5: the pairs (nnz,) bool that keep their viscous coupling: all but those joining a
         solid (``wall``) particle to a band particle or to a liquid particle with a band particle in
         its support."""
-        near = band | (np.bincount(pairs.i, weights=band[pairs.j].astype(float), minlength=pairs.n) > 0)
-        near &= ~wall
+        near = within_reach(pairs, band) & ~wall
         return ~((near[pairs.i] & wall[pairs.j]) | (wall[pairs.i] & near[pairs.j]))
 
     def cap_angle(self, x, liquid_free, spacing: float, above_spacings: float = 2.0) -> float:
