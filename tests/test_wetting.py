@@ -111,6 +111,7 @@ def test_the_angle_and_the_pull_where_a_flat_surface_meets_a_disc():
 def test_a_floating_disc_is_pulled_by_its_contact_lines_and_momentum_is_kept():
     from dropsph.capillarity_validation import floating_disc_solver
     s = floating_disc_solver(45.0)
+    y0 = s.bodies.X[0, 1]
     pulls = []
     for _ in range(20):
         s.step(s.stable_dt())
@@ -120,7 +121,10 @@ def test_a_floating_disc_is_pulled_by_its_contact_lines_and_momentum_is_kept():
         assert np.abs(momentum).max() < 1e-9 * (s.flow_mass * np.linalg.norm(s.p.v, axis=1)).sum()
     pulls = np.array(pulls)
     assert len(s.models.wetting.lines) >= 2  # a contact line on each side of the disc
-    assert np.abs(pulls[:, 1]).max() < 0.05 * 0.072  # a flat surface pulls sideways, the two sides cancel
+    assert np.abs(pulls[:4, 1]).max() < 0.05 * 0.072  # the flat surface pulls sideways, the two sides cancel
+    # at 45 deg the liquid climbs the disc: the meniscus pulls it down and it sinks from the start
+    # (it rose by 0.18 spacings in these 20 steps while the surface force on its own particles moved it)
+    assert pulls[-1, 1] < -0.02 * 0.072 and s.bodies.X[0, 1] < y0 - 0.02 * SPACING
 
 
 def test_the_sessile_drop_case_runs_from_the_command_line_and_reports_its_angle(tmp_path, run_cli):
@@ -191,3 +195,24 @@ def test_the_lens_and_the_equilibrium_distance_of_a_disc_at_a_drop():
     disc = s.p.body == 0
     assert disc.sum() > 40 and abs(s.bodies.X[0, 1] / SPACING - 20.0) < 0.5 and abs(s.bodies.X[0, 0]) < 1e-9
     assert np.all(np.linalg.norm(s.p.x[~disc] - s.bodies.X[0], axis=1) >= 4.0 * SPACING - 1e-12)
+
+
+def test_a_disc_at_a_drop_is_moved_by_the_liquid_s_pressure_and_its_pull_only():
+    """A disc of 4 spacings centred on the surface of a drop of 20, at 135 deg, belongs further out
+    (23.1 spacings from the drop's centre, where the circles meet at 135 deg): over 0.02 s it moves
+    out from the liquid's centroid by more than 2 spacings and momentum is kept.  With the surface
+    force on the disc's own particles and the pressure between them in its rigid motion, it went
+    in (20.4 to 17.4 spacings)."""
+    from dropsph.capillarity_validation import disc_at_drop_distance, disc_at_drop_solver
+
+    s = disc_at_drop_solver(135.0)
+    liquid = s.p.phase == Phase.LIQUID
+    expected = disc_at_drop_distance(np.count_nonzero(liquid) * SPACING**2, float(s.disc_radii[0]), 135.0) / SPACING
+    assert 22.5 < expected < 23.5
+    start = np.linalg.norm(s.bodies.X[0] - s.p.x[liquid].mean(axis=0)) / SPACING
+    while s.t < 0.02:
+        s.step(s.stable_dt())
+    momentum = (s.flow_mass[:, None] * s.p.v).sum(axis=0)
+    assert np.abs(momentum).max() < 1e-9 * (s.flow_mass * np.linalg.norm(s.p.v, axis=1)).sum()
+    centre = s.p.x[liquid].mean(axis=0)
+    assert np.linalg.norm(s.bodies.X[0] - centre) / SPACING > start + 2.0

@@ -43,7 +43,7 @@ Liquid drops without gravity or drying, built through :class:`~dropsph.isph.Flow
 * **Disc at a drop** (reported, not a check).  The disc of 4 spacings centred on the surface of a
   drop of 20 (:func:`disc_at_drop`, 0.1 Pa s, 40 capillary times of the disc): the distance of its
   centre from the drop circle's centre against the circles' equilibrium geometry
-  (:func:`disc_at_drop_distance`), the contact-line model's open limit on a curved surface.
+  (:func:`disc_at_drop_distance`): the contact-line model on a curved surface.
 
 Every drop is water-like (998 kg m^-3), spacing 0.25 mm, SI units throughout.
 """

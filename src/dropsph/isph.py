@@ -10,7 +10,8 @@ One step of :meth:`FlowSolver.step`, in this fixed order (Shao & Lo 2003; Koshiz
    LU or AMG-preconditioned CG; with a surface tension the free-surface rows of ``G`` and of the
    surface force are renormalised (one-sided supports) and the PPE is solved as non-symmetric;
    with a contact angle (:mod:`dropsph.physics.wetting`) the curvature has the contact-line kink,
-   the solids take the force too, and rigid discs the liquid surface's pull at their contact lines;
+   the solids take the force too, and rigid discs the liquid surface's pull at their contact lines
+   and, in step 4, the liquid's pressure on them (not the surface force on their own particles);
 4. corrector ``v^{n+1} = v* - dt grad p / rho`` (eq 19), ``x^{n+1} = x^n + dt (v^n + v^{n+1})/2``,
    plus optional particle shifting (:mod:`dropsph.physics.shifting`) of liquid particles;
 5. rigid bodies: each body's particles take the body's rigid velocity (momentum conserving) and
@@ -272,6 +273,8 @@ class FlowSolver:
             # surface tension together on each body is taken out (a uniform, divergence-free shift)
             a_p = without_net_force(a_s + a_p, self.flow_mass, pairs_s, groups) - a_s
         v_new = v_star + dt * a_p
+        if m.wetting is not None and self.bodies is not None and kappa is not None:
+            v_new = self._liquid_on_bodies(v_new, dt, a_s, pres, renormal, pairs_s, active)
         v_new = np.where(moving[:, None], v_new, np.where(self.fixed[:, None], 0.0, p.v))
         x_new = p.x + 0.5 * dt * (p.v + v_new)
         if m.shifting > 0:
@@ -314,6 +317,29 @@ class FlowSolver:
         if np.any(liquid):
             a[liquid] -= force.sum(axis=0) / m[liquid].sum()
         return a
+
+    def _liquid_on_bodies(self, v, dt, a_s, pres, renormal, pairs, active) -> np.ndarray:
+        """The velocities ``v`` (N, dim) [m/s] with the rigid bodies' particles moved only by what the
+        liquid exerts on them: the continuum's ``F = -integral p n dA + sum sigma t`` over a body's
+        wetted surface and contact lines.  Taken out of the body's particles: the balanced surface
+        force (the pseudo-pressure ``sigma kappa chi`` through which the projection holds the
+        liquid's Laplace pressure, which on the body's own particles cancelled the liquid's pressure
+        on the body, :mod:`dropsph.physics.capillarity`) and the pressure between particles of the
+        same body (a rigid body does not push itself; the renormalised free-surface rows leave those
+        pairs unbalanced).  With both, a disc of 4 spacings centred on the surface of a drop of 20 at
+        135 deg went inwards, from 20.0 to 15.4 spacings from the drop's centre in 0.024 s, where
+        the circles meeting at 135 deg put it at 23.1.  What is taken from the bodies is given to
+        the liquid by mass (momentum conserving)."""
+        p = self.p
+        inb = p.body >= 0
+        inner = inb[pairs.i] & (p.body[pairs.i] == p.body[pairs.j])
+        a_inner = renormalised_rows(pressure_acceleration(pres, self.flow_mass, p.rho, pairs.restrict_pairs(inner)), renormal)
+        taken = np.where(inb[:, None], a_s + a_inner, 0.0)
+        liquid = active & ~inb & ~self.fixed
+        v = v - dt * taken
+        if np.any(liquid):
+            v[liquid] += dt * (self.flow_mass[:, None] * taken).sum(axis=0) / self.flow_mass[liquid].sum()
+        return v
 
     def _wetting_curvature(self, x, vol, free, active, pairs):
         """The curvature (N,) [1/m] with a contact angle on the solids, a fixed wall and rigid discs

@@ -19,10 +19,11 @@ J. Comput. Phys. 310 (2016) 459); the pair force acts between solids only, with 
 ``flow.cohesion_m_s2`` times ``flow.solid_solid`` (the solids' own attraction, which capillarity
 does not carry).  The model resolves a disc's meniscus from 4 spacings' radius up (the floating
 disc at 4 spacings settles within 0.4 spacing of ``R cos theta``, at 2 spacings not: docs/method.md),
-so it takes solids of 8 spacings across or more, and it is 2-D.  Its contact line is verified on
-a flat surface only: a disc at a drop's curved surface is pushed out (docs/method.md), so in a
-drying suspension the discs that the receding surface exposes leave the droplet, and the
-built-in suspension cases keep the pair model.
+so it takes solids of 8 spacings across or more, and it is 2-D.  A disc at a flat surface and at
+a drop's curved surface settles where the circles meeting at its angle put it (within 0.5 and
+1.2 spacings, docs/method.md), but liquid fragments below the resolution, which the receding
+surface leaves on and between exposed discs, leave a drying droplet (about 20 particles by 0.5 s
+in the example cases), so the built-in suspension cases keep the pair model.
 
 In the pair model the contact angle is the one the pair force makes on a flat slab of solid particles with a drop
 of 20 spacings radius; the suspended solids (2-4 spacings across) are smaller than the meniscus
