@@ -21,9 +21,9 @@ does not carry).  The model resolves a disc's meniscus from 4 spacings' radius u
 disc at 4 spacings settles within 0.4 spacing of ``R cos theta``, at 2 spacings not: docs/method.md),
 so it takes solids of 8 spacings across or more, and it is 2-D.  A disc at a flat surface and at
 a drop's curved surface settles where the circles meeting at its angle put it (within 0.5 and
-1.2 spacings, docs/method.md), but liquid fragments below the resolution, which the receding
-surface leaves on and between exposed discs, leave a drying droplet (about 20 particles by 0.5 s
-in the example cases), so the built-in suspension cases keep the pair model.
+1.2 spacings, docs/method.md), but in a drying droplet liquid fragments below the resolution
+leave it (about 20 particles by 0.5 s in the example cases) and, from about 0.65 s, discs that
+the drying has half exposed are pushed out, so the built-in suspension cases keep the pair model.
 
 In the pair model the contact angle is the one the pair force makes on a flat slab of solid particles with a drop
 of 20 spacings radius; the suspended solids (2-4 spacings across) are smaller than the meniscus
