@@ -15,6 +15,8 @@ import h5py
 import numpy as np
 
 REFERENCE = Path(__file__).parent / "data" / "reference"
+#: the weak continuum-capillarity example case file (docs/examples)
+WEAK_CONTINUUM = str(Path(__file__).resolve().parents[1] / "docs" / "examples" / "suspension-large-weak-continuum.toml")
 
 _SUSPENSION = {"run.t_end_s": 0.05, "run.output_interval_s": 0.025}
 SHORT: dict[str, tuple[str, dict]] = {
@@ -37,8 +39,7 @@ SHORT: dict[str, tuple[str, dict]] = {
     "suspension-large-weak": ("suspension-large-weak", _SUSPENSION),
     "suspension-small-strong": ("suspension-small-strong", _SUSPENSION),
     "suspension-small-weak": ("suspension-small-weak", _SUSPENSION),
-    "suspension-large-weak-continuum": (str(Path(__file__).resolve().parents[1] / "docs" / "examples" /
-                                            "suspension-large-weak-continuum.toml"),
+    "suspension-large-weak-continuum": (WEAK_CONTINUUM,
                                         {"geometry.radius_m": 3e-3, "run.t_end_s": 0.01, "run.output_interval_s": 0.005}),
 }
 

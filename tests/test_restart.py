@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from dropsph.run_folder import read_checkpoint
+from reference_runs import WEAK_CONTINUUM
 
 # a 0.3 s suspension run (316 particles, about 200 steps) with a checkpoint every 0.05 s of wall time
 SUSPENSION = ["suspension-small-weak", "--quiet", "--set", "run.t_end_s=0.3", "--set", "geometry.radius_m=2.5e-3",
@@ -343,5 +344,5 @@ def test_a_killed_continuum_suspension_resumes_bit_for_bit(tmp_path, run_cli):
     """The continuum capillarity of a suspension (surface force, contact-line model on five discs) resumes
     from its checkpoint to the same result as an uninterrupted run."""
     _resumes_bit_for_bit(tmp_path, run_cli, [
-        str(Path(__file__).resolve().parents[1] / "docs" / "examples" / "suspension-large-weak-continuum.toml"), "--quiet", "--set", "geometry.radius_m=3e-3", "--set", "run.t_end_s=0.03",
+        WEAK_CONTINUUM, "--quiet", "--set", "geometry.radius_m=3e-3", "--set", "run.t_end_s=0.03",
         "--set", "run.output_interval_s=0.0025", "--set", "run.snapshot_every=4", "--set", "run.checkpoint_wall_s=0.05"])

@@ -13,6 +13,7 @@ from dropsph.config import CaseError
 from dropsph.properties import water_surface_tension
 from dropsph.scenarios import case_data, load_case, validate
 from dropsph.scenarios.suspension_capillarity import capillarity_summary, pair_parameters
+from reference_runs import WEAK_CONTINUUM
 
 L0, RHO, CUT = PAIR_REFERENCE
 PAPER = {"suspension-large-strong": 1.2, "suspension-large-weak": 0.9, "suspension-small-strong": 1.5,
@@ -103,8 +104,7 @@ def test_in_3d_the_angle_takes_the_2d_factor_and_the_tension_the_3d_slab():
         load_case("suspension3d-small-weak", {"solids.contact_angle_deg": 80.0})
 
 
-EXAMPLES = Path(__file__).resolve().parents[1] / "docs" / "examples"
-WEAK_CONTINUUM = str(EXAMPLES / "suspension-large-weak-continuum.toml")
+EXAMPLES = Path(WEAK_CONTINUUM).parent
 CONTINUUM = {"suspension-large-strong-continuum": ("suspension-large-strong", 66.1),
              "suspension-large-weak-continuum": ("suspension-large-weak", 85.2)}
 

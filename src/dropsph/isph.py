@@ -306,17 +306,23 @@ class FlowSolver:
         reaction spread over the liquid by mass (momentum conserving)."""
         force, torque = self.models.wetting.disc_forces(self.models.surface_tension)
         a = np.zeros_like(x)
-        body, m = self.p.body, self.flow_mass
+        m = self.flow_mass
         for b, members in enumerate(self.bodies.members()):
             if not (np.any(force[b]) or torque[b]):
                 continue
             r = x[members] - self.models.wetting.centres[b]
             mass, inertia = m[members].sum(), float(np.sum(m[members] * np.sum(r * r, axis=1)))
             a[members] = force[b] / mass + (torque[b] / inertia) * np.c_[-r[:, 1], r[:, 0]]
-        liquid = active & (body < 0) & ~self.fixed
-        if np.any(liquid):
-            a[liquid] -= force.sum(axis=0) / m[liquid].sum()
+        liquid, liquid_mass = self._reacting_liquid(active)
+        if liquid_mass > 0:
+            a[liquid] -= force.sum(axis=0) / liquid_mass
         return a
+
+    def _reacting_liquid(self, active):
+        """The moving liquid particles (N,) bool, which take the reaction of what acts on the rigid
+        bodies by mass, and their mass [kg, per unit depth in 2-D]."""
+        liquid = active & (self.p.body < 0) & ~self.fixed
+        return liquid, float(self.flow_mass[liquid].sum())
 
     def _liquid_on_bodies(self, v, dt, a_s, pres, renormal, pairs, active) -> np.ndarray:
         """The velocities ``v`` (N, dim) [m/s] with the rigid bodies' particles moved only by what the
@@ -335,10 +341,10 @@ class FlowSolver:
         inner = inb[pairs.i] & (p.body[pairs.i] == p.body[pairs.j])
         a_inner = renormalised_rows(pressure_acceleration(pres, self.flow_mass, p.rho, pairs.restrict_pairs(inner)), renormal)
         taken = np.where(inb[:, None], a_s + a_inner, 0.0)
-        liquid = active & ~inb & ~self.fixed
+        liquid, liquid_mass = self._reacting_liquid(active)
         v = v - dt * taken
-        if np.any(liquid):
-            v[liquid] += dt * (self.flow_mass[:, None] * taken).sum(axis=0) / self.flow_mass[liquid].sum()
+        if liquid_mass > 0:
+            v[liquid] += dt * (self.flow_mass[:, None] * taken).sum(axis=0) / liquid_mass
         return v
 
     def _wetting_curvature(self, x, vol, free, active, pairs):
