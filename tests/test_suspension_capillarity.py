@@ -177,3 +177,25 @@ def test_with_the_surface_force_the_density_source_leaves_the_surface_band_alone
     speed = math.sqrt(np.mean(np.sum(s.p.v**2, axis=1)))
     capillary = math.sqrt(case.liquid.surface_tension_N_m / (case.flow.density_kg_m3 * case.geometry.radius_m))
     assert speed < 0.05 * capillary, speed / capillary
+
+
+@pytest.mark.validation
+def test_the_continuum_suspension_droplet_at_rest_keeps_its_films_and_stays_calm():
+    """The weak continuum example without drying (40 spacings, 21 discs of 8 spacings, the outer
+    ones under a liquid film of about 4 spacings): at rest nothing should move.  Over 0.3 s no
+    disc particle may reach the free surface (the films hold) and the rms liquid speed stays below
+    10 % of the droplet's capillary speed sqrt(sigma / (rho R)).  Unmet (docs/method.md): by
+    0.085 s the films over two outer discs have thinned to one particle, their liquid compressed by
+    8-14 %, and the droplet erupts (rms 0.0047 m/s, 62 % of 0.0076 m/s, at 0.3 s)."""
+    from dropsph.scenarios.suspension import build_suspension
+
+    case = load_case(WEAK_CONTINUUM, {"drying.layers_per_s": 0.0})
+    s = build_suspension(case)
+    liquid = s.p.body < 0
+    while s.t < 0.3:
+        s.step(min(case.numerics.dt_max_s, s.stable_dt(), 0.3 + 1e-12 - s.t))
+        exposed = np.flatnonzero(s.models.wetting.exposed)
+        assert exposed.size == 0, f"discs {exposed.tolist()} reached the free surface at t = {s.t:.4g} s"
+    speed = math.sqrt(np.mean(np.sum(s.p.v[liquid] ** 2, axis=1)))
+    capillary = math.sqrt(case.liquid.surface_tension_N_m / (case.flow.density_kg_m3 * case.geometry.radius_m))
+    assert speed < 0.1 * capillary, speed / capillary
