@@ -36,6 +36,25 @@ def test_cohesion_conserves_momentum_and_uses_the_phase_table(rng):
     assert np.all(zero == 0)
 
 
+def test_the_pair_force_can_leave_out_the_pairs_inside_one_body(rng):
+    """Two solid blocks (bodies 0 and 1) and liquid: with the bodies given, a pair inside one
+    body adds nothing, every other pair the same as without them."""
+    x = box([0, 0], [12 * L0, 6 * L0], L0)
+    x = x + rng.normal(0, 0.05 * L0, x.shape)
+    body = np.where(x[:, 0] < 4 * L0, 0, np.where(x[:, 0] < 8 * L0, 1, -1))
+    phase = np.where(body >= 0, Phase.SOLID, Phase.LIQUID).astype(np.int8)
+    pairs = build_pairs(x, smoothing_length(L0))
+    table = strength_table(50 * L0, liquid_solid=1.2)
+    full = cohesion_acceleration(phase, table, pairs, L0, RC)
+    out = cohesion_acceleration(phase, table, pairs, L0, RC, body)
+    inside = (body[pairs.i] >= 0) & (body[pairs.i] == body[pairs.j])
+    assert inside.any() and (~inside).any()
+    assert np.allclose(out, cohesion_acceleration(phase, table, pairs.restrict_pairs(~inside), L0, RC), rtol=0, atol=1e-12)
+    assert not np.allclose(out, full)
+    assert np.array_equal(cohesion_acceleration(phase, table, pairs, L0, RC, np.full(len(x), -1)), full)
+    assert np.allclose(out.sum(axis=0), 0.0, atol=1e-12 * np.abs(out).max())
+
+
 def disc_body(rng, dim=2):
     x = ball(4 * L0, L0, dim) + 1e-3
     m = np.full(len(x), 1000.0 * L0**dim)

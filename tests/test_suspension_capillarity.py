@@ -139,6 +139,10 @@ def test_the_continuum_suspension_has_the_surface_force_the_angle_and_solid_pair
     L, S = int(Phase.LIQUID), int(Phase.SOLID)
     assert m.cohesion[L, L] == 0 and m.cohesion[L, S] == 0 and m.cohesion[S, L] == 0 and m.cohesion[S, S] == 1.0
     assert s.bodies is not None and np.all(s.disc_radii >= 4.0 * s.p.spacing)
+    # the solids' pair force acts between bodies only: at rest, with one disc, no particle feels one
+    # (inside the disc it squeezed the disc through the projection, docs/method.md)
+    assert m.cohesion_in_bodies is False and s.bodies.count == 1
+    assert not np.any(s.accelerations(s.pairs()))
     v0 = s.p.v.copy()
     s.step(min(5e-3, s.stable_dt()))  # it steps, and the capillary limit holds the step
     assert np.all(np.isfinite(s.p.x)) and not np.array_equal(s.p.v, v0)
@@ -184,9 +188,10 @@ def test_the_continuum_suspension_droplet_at_rest_keeps_its_films_and_stays_calm
     """The weak continuum example without drying (40 spacings, 21 discs of 8 spacings, the outer
     ones under a liquid film of about 4 spacings): at rest nothing should move.  Over 0.3 s no
     disc particle may reach the free surface (the films hold) and the rms liquid speed stays below
-    10 % of the droplet's capillary speed sqrt(sigma / (rho R)).  Unmet (docs/method.md): by
-    0.085 s the films over two outer discs have thinned to one particle, their liquid compressed by
-    8-14 %, and the droplet erupts (rms 0.0047 m/s, 62 % of 0.0076 m/s, at 0.3 s)."""
+    5 % of the droplet's capillary speed sqrt(sigma / (rho R)).  With the solids' pair force
+    inside each disc (docs/method.md) the films over two outer discs had thinned to one particle
+    by 0.085 s and the droplet erupted (rms 0.0047 m/s, 62 % of 0.0076 m/s, at 0.3 s; discs 17
+    and 20 at the free surface at 0.113 s)."""
     from dropsph.scenarios.suspension import build_suspension
 
     case = load_case(WEAK_CONTINUUM, {"drying.layers_per_s": 0.0})
@@ -198,4 +203,5 @@ def test_the_continuum_suspension_droplet_at_rest_keeps_its_films_and_stays_calm
         assert exposed.size == 0, f"discs {exposed.tolist()} reached the free surface at t = {s.t:.4g} s"
     speed = math.sqrt(np.mean(np.sum(s.p.v[liquid] ** 2, axis=1)))
     capillary = math.sqrt(case.liquid.surface_tension_N_m / (case.flow.density_kg_m3 * case.geometry.radius_m))
-    assert speed < 0.1 * capillary, speed / capillary
+    print(f"continuum suspension droplet at rest: rms liquid speed {speed / capillary:.2%} of sqrt(sigma/(rho R)) at 0.3 s")
+    assert speed < 0.05 * capillary, speed / capillary

@@ -63,6 +63,7 @@ RELAX_MIN_STEP = 2.5e-4
 class FlowModels:
     """Flow settings: ``density`` kg m^-dim (rest density of the liquid), ``viscosity`` Pa s,
     ``body_force`` (dim,) m s^-2, ``cohesion`` phase-pair strength table m s^-2 (eq 22) or None,
+    ``cohesion_in_bodies`` (False: not between particles of one rigid body, :mod:`~dropsph.physics.pairwise`),
     ``cutoff_spacings``, ``relax`` weight of the density-invariant source (the fraction of the
     density error it corrects per step; for steps below :data:`RELAX_MIN_STEP` scaled down with the
     step, so that its velocity, which grows as 1/dt, stays bounded; with a surface tension only on
@@ -86,6 +87,7 @@ class FlowModels:
     viscosity: float = 1e-3
     body_force: tuple = ()
     cohesion: np.ndarray | None = None
+    cohesion_in_bodies: bool = True
     cutoff_spacings: float = 3.1
     relax: float = 0.0
     free_surface_threshold: float = 0.75
@@ -183,7 +185,8 @@ class FlowSolver:
         [m s^-2].  The last result is kept: :meth:`stable_dt` and the step that follows it ask
         for the same state (same pair list, velocities and settings)."""
         p, m = self.p, self.models
-        key = (m.viscosity, tuple(m.body_force), None if m.cohesion is None else np.asarray(m.cohesion).tobytes())
+        key = (m.viscosity, tuple(m.body_force), None if m.cohesion is None else np.asarray(m.cohesion).tobytes(),
+               m.cohesion_in_bodies)
         c = self.__dict__.get("_acc_cache")
         if c is not None and c[0] is pairs and c[1] == key and np.array_equal(c[2], p.v) and np.array_equal(c[3], p.phase):
             return c[4].copy()
@@ -201,7 +204,8 @@ class FlowSolver:
         if len(m.body_force):
             a += np.asarray(m.body_force, float)
         if m.cohesion is not None:
-            a += cohesion_acceleration(p.phase, m.cohesion, pairs, p.spacing, 2.0 * self.h)
+            a += cohesion_acceleration(p.phase, m.cohesion, pairs, p.spacing, 2.0 * self.h,
+                                       None if m.cohesion_in_bodies else p.body)
         return a
 
     def step(self, dt: float) -> None:

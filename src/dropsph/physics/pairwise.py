@@ -12,6 +12,11 @@ continuous.  (The paper prints ``k = 1`` and ``k = -10``, which, with ``e_ij`` p
 phase_j] * s`` from a symmetric phase-pair table.  ``s`` carries units of an acceleration,
 m s^-2 (the paper sets ``s = 50 l0`` per s^2 for particles of one kind).  Pair terms are
 antisymmetric for equal masses, so linear momentum is conserved.
+
+Pairs inside one rigid body can be left out (``between_bodies_only``): their forces cancel in the
+body's rigid motion, but in the incompressible step they act on the predicted velocities, and the
+projection, which solves for the body's particles with the liquid's, answers their squeeze of the
+body with a pressure the liquid around the body feels (measured in docs/method.md).
 """
 
 from __future__ import annotations
@@ -36,7 +41,7 @@ def pair_force(r, spacing: float, cutoff: float, strength: float = 1.0):
 
 
 @njit(cache=True, parallel=True)
-def _cohesion(phase, table, indptr, j, xij, r, spacing, cutoff, out):
+def _cohesion(phase, table, indptr, j, xij, r, spacing, cutoff, body, out):
     n = indptr.size - 1
     dim = xij.shape[1]
     width = cutoff - spacing
@@ -47,11 +52,14 @@ def _cohesion(phase, table, indptr, j, xij, r, spacing, cutoff, out):
             out[i, a] = 0.0
         if pi_ < 0 or pi_ >= table.shape[0]:
             continue
+        bi = body[i]
         for k in range(indptr[i], indptr[i + 1]):
             jj = j[k]
             pj = phase[jj]
             rr = r[k]
             if pj < 0 or pj >= table.shape[0] or rr <= 0.0 or rr >= cutoff:
+                continue
+            if bi >= 0 and body[jj] == bi:
                 continue
             s = table[pi_, pj]
             mag = -s * math.cos(math.pi * (rr - centre) / width)
@@ -62,12 +70,15 @@ def _cohesion(phase, table, indptr, j, xij, r, spacing, cutoff, out):
 
 
 def cohesion_acceleration(phase: np.ndarray, strengths: np.ndarray, pairs: PairList, spacing: float,
-                          cutoff: float) -> np.ndarray:
+                          cutoff: float, body: np.ndarray | None = None) -> np.ndarray:
     """Summed eq 22 accelerations (N, dim) [m s^-2] for phases (N,) and a phase-pair table of
-    strengths ``s_ij`` (P, P) [m s^-2], indexed by :class:`~dropsph.particles.Phase` values."""
+    strengths ``s_ij`` (P, P) [m s^-2], indexed by :class:`~dropsph.particles.Phase` values;
+    with ``body`` (N,) (rigid body of each particle, -1 none) the pairs inside one body are left
+    out (``between_bodies_only`` in the module docstring)."""
     out = np.zeros((pairs.n, pairs.dim))
+    body = np.full(pairs.n, -1, np.int64) if body is None else np.asarray(body, np.int64)
     _cohesion(np.asarray(phase, np.int64), np.ascontiguousarray(strengths, float), pairs.indptr, pairs.j,
-              pairs.xij, pairs.r, float(spacing), float(cutoff), out)
+              pairs.xij, pairs.r, float(spacing), float(cutoff), body, out)
     return out
 
 

@@ -165,7 +165,8 @@ def suspension_droplet(radius_spacings: float = 20.0, spacing: float = 0.25e-3, 
     ``jitter_spacings``, ``seed`` and ``dim`` as in :func:`suspension_particles`.
     ``surface_tension`` > 0 [N/m]: the continuum capillarity instead of the pair force's
     (:mod:`~dropsph.scenarios.suspension_capillarity`): the balanced surface force with the
-    contact angle ``contact_angle_deg`` on every disc, the pair force between solids only."""
+    contact angle ``contact_angle_deg`` on every disc, the pair force between solids of different
+    bodies only (inside one body it squeezed the body in the projection, docs/method.md)."""
     p = suspension_particles(radius_spacings, spacing, solid_diameter_spacings, solid_pitch_spacings, density, solids=solids,
                              placement=placement, jitter_spacings=jitter_spacings, seed=seed, dim=dim)
     evaporation = (ScaledEvaporation(flux=scaled_flux(spacing, density, layers=layers_per_s), cutoff_spacings=cutoff_spacings)
@@ -177,8 +178,8 @@ def suspension_droplet(radius_spacings: float = 20.0, spacing: float = 0.25e-3, 
     models = FlowModels(density=density, viscosity=viscosity, shifting=shifting, relax=relax,
                         cohesion=strength_table(cohesion, liquid_liquid=liquid_liquid, solid_solid=solid_solid,
                                                 liquid_solid=liquid_solid),
-                        evaporation=evaporation, cutoff_spacings=cutoff_spacings, surface_tension=surface_tension,
-                        wetting=wetting)
+                        cohesion_in_bodies=wetting is None, evaporation=evaporation, cutoff_spacings=cutoff_spacings,
+                        surface_tension=surface_tension, wetting=wetting)
     return FlowSolver(p, models)
 
 

@@ -15,15 +15,16 @@ Inputs (one of each pair; the physical one is the case file's):
 With ``flow.capillarity = "continuum"`` neither is mapped: the liquid's surface tension acts as
 the balanced continuum surface force (:mod:`dropsph.physics.capillarity`) and the contact angle
 through the contact-line model on each solid disc (:mod:`dropsph.physics.wetting`, Huber et al.,
-J. Comput. Phys. 310 (2016) 459); the pair force acts between solids only, with strength
-``flow.cohesion_m_s2`` times ``flow.solid_solid`` (the solids' own attraction, which capillarity
-does not carry).  The model resolves a disc's meniscus from 4 spacings' radius up (the floating
+J. Comput. Phys. 310 (2016) 459); the pair force acts between solids of different bodies only,
+with strength ``flow.cohesion_m_s2`` times ``flow.solid_solid`` (the solids' own attraction, which
+capillarity does not carry; inside one disc its pairs squeezed the disc through the projection
+and drained the liquid films over the outer discs of a droplet at rest, docs/method.md).  The model resolves a disc's meniscus from 4 spacings' radius up (the floating
 disc at 4 spacings settles within 0.4 spacing of ``R cos theta``, at 2 spacings not: docs/method.md),
 so it takes solids of 8 spacings across or more, and it is 2-D.  A disc at a flat surface and at
 a drop's curved surface settles where the circles meeting at its angle put it (within 0.5 and
 1.2 spacings, docs/method.md), but in a drying droplet liquid fragments below the resolution
-leave it (about 20 particles by 0.5 s in the example cases) and, from about 0.65 s, discs that
-the drying has half exposed are pushed out, so the built-in suspension cases keep the pair model.
+leave it (about 20 particles by 0.5 s in the example cases) and, from about 0.8 s, discs that
+the drying has exposed leave it, so the built-in suspension cases keep the pair model.
 
 In the pair model the contact angle is the one the pair force makes on a flat slab of solid particles with a drop
 of 20 spacings radius; the suspended solids (2-4 spacings across) are smaller than the meniscus
@@ -106,7 +107,7 @@ def surface_tension(case: Case) -> float:
 
 def pair_parameters(case: Case) -> tuple[float, float]:
     """The pair strength ``s`` [m s^-2] and the liquid-solid factor of the case (module docstring;
-    continuum: ``flow.cohesion_m_s2`` and 0, the pair force between solids only)."""
+    continuum: ``flow.cohesion_m_s2`` and 0, the pair force between solids of different bodies only)."""
     from ..calibrate import liquid_solid_factor, pair_strength
 
     f, g = case.flow, case.geometry
