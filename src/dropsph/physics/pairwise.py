@@ -13,7 +13,7 @@ phase_j] * s`` from a symmetric phase-pair table.  ``s`` carries units of an acc
 m s^-2 (the paper sets ``s = 50 l0`` per s^2 for particles of one kind).  Pair terms are
 antisymmetric for equal masses, so linear momentum is conserved.
 
-Pairs inside one rigid body can be left out (``between_bodies_only``): their forces cancel in the
+Pairs inside one rigid body can be left out (the ``body`` argument): their forces cancel in the
 body's rigid motion, but in the incompressible step they act on the predicted velocities, and the
 projection, which solves for the body's particles with the liquid's, answers their squeeze of the
 body with a pressure the liquid around the body feels (measured in docs/method.md).
@@ -74,7 +74,7 @@ def cohesion_acceleration(phase: np.ndarray, strengths: np.ndarray, pairs: PairL
     """Summed eq 22 accelerations (N, dim) [m s^-2] for phases (N,) and a phase-pair table of
     strengths ``s_ij`` (P, P) [m s^-2], indexed by :class:`~dropsph.particles.Phase` values;
     with ``body`` (N,) (rigid body of each particle, -1 none) the pairs inside one body are left
-    out (``between_bodies_only`` in the module docstring)."""
+    out (module docstring)."""
     out = np.zeros((pairs.n, pairs.dim))
     body = np.full(pairs.n, -1, np.int64) if body is None else np.asarray(body, np.int64)
     _cohesion(np.asarray(phase, np.int64), np.ascontiguousarray(strengths, float), pairs.indptr, pairs.j,
