@@ -18,7 +18,8 @@ through the contact-line model on each solid disc (:mod:`dropsph.physics.wetting
 J. Comput. Phys. 310 (2016) 459); the pair force acts between solids of different bodies only,
 with strength ``flow.cohesion_m_s2`` times ``flow.solid_solid`` (the solids' own attraction, which
 capillarity does not carry; inside one disc its pairs squeezed the disc through the projection
-and drained the liquid films over the outer discs of a droplet at rest, docs/method.md).  The model resolves a disc's meniscus from 4 spacings' radius up (the floating
+and drained the liquid films over the outer discs of a droplet at rest, docs/method.md).  The
+model resolves a disc's meniscus from 4 spacings' radius up (the floating
 disc at 4 spacings settles within 0.4 spacing of ``R cos theta``, at 2 spacings not: docs/method.md),
 so it takes solids of 8 spacings across or more, and it is 2-D.  A disc at a flat surface and at
 a drop's curved surface settles where the circles meeting at its angle put it (within 0.5 and
