@@ -1,7 +1,9 @@
 """Benchmark: 1 s of drying of the 2-D suspension droplet (about 1257 particles, 20 spacings
 radius at l0 = 0.25 mm), the case the paper reports at 16 hours on one core.  Prints one JSON
 line with ``wall_s``, ``steps``, ``particles`` and ``poisson_share`` (share of the time in the
-pressure solve).  Target: under 60 s on 2 cores.
+pressure solve).  Target: at most 15 s on 2 cores with the default thread count, and never
+slower with two threads than with one (benchmarks/README.md; it was 60 s before the scalable
+solver).
 
     python benchmarks/suspension_1s.py [--case suspension-large-strong] [--t-end 1.0] [--set KEY=VALUE]
                                        [--method auto|direct|sgs|amg]
@@ -52,7 +54,7 @@ def main() -> None:
     print(json.dumps({"benchmark": "suspension_1s", "case": args.case, "t_end_s": solver.t, "wall_s": wall, "steps": solver.steps,
                       "particles": n, "liquid_particles_left": liquid, "method": args.method, "poisson_share": solve_time[0] / wall,
                       "particle_steps_per_s": n * solver.steps / wall,
-                      "target_wall_s": 60}))
+                      "target_wall_s": 15}))
 
 
 if __name__ == "__main__":

@@ -5,7 +5,11 @@ A column or field matches when every value is within 1e-9 of that column's large
 (NaN where the reference has NaN; integers exactly).  ``DROPSPH_REFERENCE_EXACT=1`` asks for
 bit-identical values: on the machine that wrote the references an unchanged arithmetic order
 gives exactly the same numbers, while another CPU may round a vectorised ``exp`` or a BLAS sum
-differently.
+differently.  The two-period crust droplet is the one exception: its 1-D model is integrated by
+LSODA at a relative tolerance of 1e-8 (:meth:`dropsph.crust1d.CrustDroplet.run`), whose
+adaptive steps and event location follow the last bits of the vapour pressure, so on another
+CPU its outputs move within that tolerance (1.4e-9 of the evaporation rate's scale, 6e-11 of the
+crust time, on an AVX2 CPU against references written on another); it is compared to 1e-8.
 """
 
 import csv
@@ -16,7 +20,10 @@ import pytest
 
 from reference_runs import REFERENCE, SHORT, final_fields, run_short
 
-RTOL = 0.0 if os.environ.get("DROPSPH_REFERENCE_EXACT") == "1" else 1e-9
+EXACT = os.environ.get("DROPSPH_REFERENCE_EXACT") == "1"
+RTOL = 0.0 if EXACT else 1e-9
+#: cases whose outputs are set to a solver tolerance coarser than RTOL (see the module docstring)
+SOLVER_RTOL = {"crust-two-period": 1e-8}
 
 
 def _table(path):
@@ -25,7 +32,7 @@ def _table(path):
     return rows[0], np.array([[float(v) for v in r] for r in rows[1:]])
 
 
-def _close(name, got, ref):
+def _close(name, got, ref, rtol=RTOL):
     got, ref = np.asarray(got), np.asarray(ref)
     assert got.shape == ref.shape, f"{name}: shape {got.shape} != {ref.shape}"
     assert got.dtype.kind == ref.dtype.kind, f"{name}: dtype {got.dtype} != {ref.dtype}"
@@ -38,7 +45,7 @@ def _close(name, got, ref):
         return
     scale = float(np.max(np.abs(ref[~nan])))
     err = float(np.max(np.abs(got[~nan] - ref[~nan])))
-    assert err <= RTOL * scale, f"{name}: differs by {err:.3g} (scale {scale:.3g}, tolerance {RTOL:g} of it)"
+    assert err <= rtol * scale, f"{name}: differs by {err:.3g} (scale {scale:.3g}, tolerance {rtol:g} of it)"
 
 
 @pytest.mark.parametrize("label", list(SHORT))
@@ -48,8 +55,9 @@ def test_short_case_matches_reference(label, tmp_path):
     ref_head, ref_rows = _table(REFERENCE / label / "history.csv")
     assert head == ref_head
     assert rows.shape == ref_rows.shape
+    rtol = RTOL if EXACT else SOLVER_RTOL.get(label, RTOL)
     for k, column in enumerate(head):
-        _close(f"history {column}", rows[:, k], ref_rows[:, k])
+        _close(f"history {column}", rows[:, k], ref_rows[:, k], rtol)
     fields = final_fields(folder)
     ref_file = REFERENCE / label / "final.npz"
     if not ref_file.exists():
@@ -58,4 +66,4 @@ def test_short_case_matches_reference(label, tmp_path):
     with np.load(ref_file) as ref:
         assert sorted(fields) == sorted(ref.files)
         for key in ref.files:
-            _close(f"final snapshot {key}", fields[key], ref[key])
+            _close(f"final snapshot {key}", fields[key], ref[key], rtol)

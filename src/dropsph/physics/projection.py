@@ -15,7 +15,8 @@ Lo's approximate Laplacian, :func:`exact_projection_matrix` builds the PPE as th
 the SPH divergence and eq 19's gradient, which makes the corrected velocity divergence-free to
 the solver tolerance (the approximate form removes only part of it: its Laplacian and the
 divergence of the gradient differ by a few per cent even for smooth fields).  The PPE is solved
-by sparse LU for small systems and above that by conjugate gradients, warm started from the
+by a direct solve for small systems (the Cholesky factor of its band, :mod:`.banded`; sparse LU
+if that fails) and above that by conjugate gradients, warm started from the
 previous pressure, preconditioned by a symmetric Gauss-Seidel sweep (2-D) or by pyamg's
 smoothed-aggregation multigrid (3-D).  Units: p Pa, v m/s, rho kg m^-dim, t s.
 """
@@ -31,6 +32,7 @@ import scipy.sparse.linalg as spla
 from numba import njit, prange
 
 from ..neighbours import PairList
+from .banded import banded_cholesky_solve
 from .exact_operator import exact_projection_matrix, exact_projection_operator  # noqa: F401 (the PPE's operator)
 from .krylov import csr_product, drop_weak_entries, sgs_cg, symmetric_gauss_seidel  # noqa: F401 (the solve's kernels)
 
@@ -111,12 +113,16 @@ def ppe_matrix(vol, rho, pairs: PairList, eta: float, free: np.ndarray) -> sp.cs
 
 
 MATRIX_FREE_MAXITER = 200  # 46-91 on 3-D droplets of 4k to 100k particles
+BAND_MAX_ENTRIES = 50_000_000  # the band's storage, (width + 1) * rows doubles: at most 400 MB
 
 
 class PressureSolver:
     """PPE solver, one pluggable object configured once.
 
-    ``method``: ``"direct"`` (sparse LU, SuperLU), ``"amg"`` (conjugate gradients, or GMRES for
+    ``method``: ``"direct"`` (a symmetric ``A``: the Cholesky factor of its band in reverse
+    Cuthill-McKee order, :func:`~dropsph.physics.banded.banded_cholesky_solve`, 5x faster than
+    SuperLU on the exact PPE; sparse LU, SuperLU, for a non-symmetric one, one that is not
+    positive definite or whose band would exceed :data:`BAND_MAX_ENTRIES`), ``"amg"`` (conjugate gradients, or GMRES for
     a non-symmetric matrix, warm started and preconditioned by one V-cycle of pyamg's
     smoothed-aggregation multigrid with two symmetric Gauss-Seidel sweeps before and after),
     ``"sgs"`` (conjugate gradients, warm started, preconditioned by one symmetric Gauss-Seidel
@@ -124,8 +130,8 @@ class PressureSolver:
     loops, :func:`~dropsph.physics.krylov.sgs_cg`; symmetric systems only, AMG otherwise or if it does not converge) or
     ``"auto"``: direct while a symmetric ``A`` has at most ``direct_nonzeros`` non-zeros (a
     non-symmetric one at most ``direct_limit`` unknowns): exact to round-off, and the path of
-    every validated 2-D result (in 2-D the sweep is faster down to 1k particles,
-    benchmarks/README.md; moving the switch changes those results); above that the
+    every validated 2-D result (the band's factor on the 2-D droplet: 2.7 ms at 1k particles
+    against 8.6 ms for the sweep to ``tol`` 3e-3, equal at 4k, benchmarks/README.md); above that the
     sweep for a symmetric 2-D system (no setup, and the multigrid's coarse levels barely cut the
     iterations: on the 64k droplet 42 iterations at 25 ms against 20 at 91 ms and a 0.5 s setup)
     and AMG otherwise (a 3-D droplet needs 10-11 of its iterations).
@@ -187,7 +193,7 @@ class PressureSolver:
         return x
 
     def uses_direct(self, A: sp.spmatrix, symmetric: bool = True) -> bool:
-        """Whether :meth:`solve` takes the sparse LU for ``A``."""
+        """Whether :meth:`solve` takes the direct solve for ``A``."""
         if self.method != "auto":
             return self.method == "direct"
         return A.nnz <= self.direct_nonzeros if symmetric else A.shape[0] <= self.direct_limit
@@ -209,14 +215,21 @@ class PressureSolver:
             return float(np.linalg.norm(b - A @ x) / nb) if nb > 0 else 0.0
 
         if self.uses_direct(A, symmetric):
-            # the PPE matrices are structurally symmetric with a dominant diagonal: symmetric
-            # mode (diagonal pivots) with minimum degree on A + A^T is about 3x faster than
-            # SuperLU's default column ordering for the exact PPE
-            lu = spla.splu(A.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
-                           options={"SymmetricMode": True})
-            x = lu.solve(b)
+            x, limit, residual = None, 1e-6, np.inf
+            if symmetric:
+                x = banded_cholesky_solve(A, b, max_entries=BAND_MAX_ENTRIES)
+                residual = np.inf if x is None else relative_residual(x)
+            # a nearly singular matrix (an enclosed liquid's, shifted by 1e-12) can leave the
+            # band's factor short of the limit where SuperLU's pivots still meet it
+            if residual > limit:
+                # the PPE matrices are structurally symmetric with a dominant diagonal: symmetric
+                # mode (diagonal pivots) with minimum degree on A + A^T is about 3x faster than
+                # SuperLU's default column ordering for the exact PPE
+                lu = spla.splu(A.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                               options={"SymmetricMode": True})
+                x = lu.solve(b)
+                residual = relative_residual(x)
             self.iterations, self.used = 0, "direct"
-            residual, limit = relative_residual(x), 1e-6
         else:
             residual = np.inf
             if self.uses_sweep(symmetric, dim):
