@@ -4,26 +4,26 @@ One step of :meth:`FlowSolver.step`, in this fixed order (Shao & Lo 2003; Koshiz
 
 1. neighbours at ``x^n``; accelerations ``a``: viscosity (eq 20), body force, pair forces (eq 22);
 2. predictor ``v* = v^n + dt a``, ``x* = x^n + dt v*``;
-3. neighbours at ``x*``; free surface from ``div r``; with a surface tension, the balanced
-   continuum surface force at ``x*`` is added to ``v*`` (:mod:`dropsph.physics.capillarity`); PPE (projection source, ``p = 0`` on the
-   free surface; by default the exact discrete projection ``D G p = -D v*/dt``) solved by sparse
-   LU or AMG-preconditioned CG; with a surface tension the free-surface rows of ``G`` and of the
-   surface force are renormalised (one-sided supports) and the PPE is solved as non-symmetric;
-   with a contact angle (:mod:`dropsph.physics.wetting`) the curvature has the contact-line kink,
-   the solids take the force too, and rigid discs the liquid surface's pull at their contact lines
-   and, in step 4, the liquid's pressure on them (not the surface force on their own particles);
-4. corrector ``v^{n+1} = v* - dt grad p / rho`` (eq 19), ``x^{n+1} = x^n + dt (v^n + v^{n+1})/2``,
-   plus optional particle shifting (:mod:`dropsph.physics.shifting`) of liquid particles;
+3. neighbours at ``x*``; free surface from ``div r``; with a surface tension the balanced continuum
+   surface force at ``x*`` is added to ``v*`` (:mod:`dropsph.physics.capillarity`); PPE (``p = 0`` on
+   the free surface; by default the exact discrete projection ``D G p = -D v*/dt``) solved directly
+   or by preconditioned CG; with a surface tension the free-surface rows of ``G`` and of the surface
+   force are renormalised (one-sided supports; the PPE is then non-symmetric); with a contact angle
+   (:mod:`dropsph.physics.wetting`) the curvature has the contact-line kink, the solids take the
+   force too, and rigid discs the liquid surface's pull at their contact lines and, in step 4, the
+   liquid's pressure on them (not the surface force on their own particles);
+4. corrector ``v^{n+1} = v* - dt grad p / rho`` (eq 19), ``x^{n+1} = x^n + dt (v^n + v^{n+1})/2``
+   (``position_update = "symplectic"``: ``x^n + dt v^{n+1}``, as the rigid bodies move), plus
+   optional particle shifting (:mod:`dropsph.physics.shifting`) of liquid particles;
 5. rigid bodies: each body's particles take the body's rigid velocity (momentum conserving) and
    move rigidly from ``x^n`` (:mod:`dropsph.physics.rigid`); bodies closer than ``l0`` to each
    other or to fixed particles are pushed apart (inelastic contact);
 6. evaporation of liquid surface particles (:mod:`dropsph.physics.evaporation`), if set.
 
 Solid particles take part in steps 1-4 as liquid.  Drying liquid particles keep their initial
-mass and volume in the flow (steps 1-5) until they are empty and removed: a particle is a fixed
-parcel of the liquid's volume whose water content the surface flux drains, as in the colour of
-:mod:`dropsph.physics.evaporation`; a shrinking SPH volume would open artificial holes in the
-divergence, the free-surface test and the PPE.  SI units.
+mass and volume in the flow (steps 1-5) until they are empty and removed: a fixed parcel of the
+liquid's volume whose water the surface flux drains (:mod:`dropsph.physics.evaporation`); a
+shrinking SPH volume would open holes in the divergence, the free-surface test and the PPE.  SI units.
 """
 
 from __future__ import annotations
@@ -64,20 +64,19 @@ class FlowModels:
     """Flow settings: ``density`` kg m^-dim (rest density of the liquid), ``viscosity`` Pa s,
     ``body_force`` (dim,) m s^-2, ``cohesion`` phase-pair strength table m s^-2 (eq 22) or None,
     ``cohesion_in_bodies`` (False: not between particles of one rigid body, :mod:`~dropsph.physics.pairwise`),
-    ``cutoff_spacings``, ``relax`` weight of the density-invariant source (the fraction of the
-    density error it corrects per step; for steps below :data:`RELAX_MIN_STEP` scaled down with the
-    step, so that its velocity, which grows as 1/dt, stays bounded; with a surface tension only on
-    particles without a free-surface particle in their support: nearer the surface the density sum
-    is short by the kernel's truncation, which no force holds against there, and correcting it
-    stirred a drop at rest to 37 % of its capillary velocity and shed particles),
+    ``cutoff_spacings``, ``relax`` weight of the density-invariant source (the fraction of the density
+    error it corrects per step; below :data:`RELAX_MIN_STEP` scaled with the step, so that its 1/dt
+    velocity stays bounded; with a surface tension only where no free-surface particle is in the
+    support: there the sum is short by the kernel's truncation, and correcting it stirred a drop at
+    rest to 37 % of its capillary velocity),
     ``free_surface_threshold`` (fraction of ``dim`` for ``div r``), ``tol``: relative residual of an iterative PPE solve
-    (:class:`~dropsph.physics.projection.PressureSolver`; for the exact projection the divergence
-    left after it relative to the predictor's; the direct solve, taken for small systems, is
-    exact); ``ppe``: ``"exact"`` (the PPE
+    (:class:`~dropsph.physics.projection.PressureSolver`; for the exact projection the divergence left
+    after it relative to the predictor's; the direct solve of small systems is exact); ``ppe``: ``"exact"`` (the PPE
     matrix is the product of the SPH divergence and eq 19's gradient, so the corrected velocity is
     divergence-free to solver tolerance) or ``"shao-lo"`` (Shao & Lo's approximate Laplacian);
     ``shifting``: coefficient ``A`` of Lind et al.'s particle shifting (0: off; about 2 in long runs);
-    ``evaporation``: e.g. :class:`~dropsph.physics.evaporation.ScaledEvaporation`, applied after the
+    ``position_update``: ``"trapezoid"`` or ``"symplectic"`` (step 4 above; the trapezoid is not
+    symplectic and stirs a pair-force liquid in proportion to the step, docs/method.md); ``evaporation``: e.g. :class:`~dropsph.physics.evaporation.ScaledEvaporation`, applied after the
     corrector (None: no drying); ``surface_tension`` N/m of the liquid's free surface as a
     balanced continuum surface force (:mod:`dropsph.physics.capillarity`; 0: none; with solids
     only in 2-D, on a fixed flat wall or rigid discs, with a ``wetting``:
@@ -94,6 +93,7 @@ class FlowModels:
     tol: float = 3e-3
     ppe: str = "exact"
     shifting: float = 0.0
+    position_update: str = "trapezoid"
     evaporation: object = None
     surface_tension: float = 0.0
     wetting: object = None
@@ -106,6 +106,8 @@ class FlowModels:
             raise ValueError(f"FlowModels.viscosity: must be >= 0 Pa s, got {self.viscosity}")
         if self.ppe not in ("exact", "shao-lo"):
             raise ValueError(f"FlowModels.ppe: must be 'exact' or 'shao-lo', got {self.ppe!r}")
+        if self.position_update not in ("trapezoid", "symplectic"):
+            raise ValueError(f"FlowModels.position_update: must be 'trapezoid' or 'symplectic', got {self.position_update!r}")
         if not 2.0 <= self.cutoff_spacings <= 5.0:
             raise ValueError(f"FlowModels.cutoff_spacings: must be 2-5, got {self.cutoff_spacings}")
         if not (self.surface_tension >= 0 and np.isfinite(self.surface_tension)):
@@ -280,7 +282,7 @@ class FlowSolver:
         if m.wetting is not None and self.bodies is not None and kappa is not None:
             v_new = self._liquid_on_bodies(v_new, dt, a_s, pres, renormal, pairs_s, active)
         v_new = np.where(moving[:, None], v_new, np.where(self.fixed[:, None], 0.0, p.v))
-        x_new = p.x + 0.5 * dt * (p.v + v_new)
+        x_new = p.x + dt * v_new if m.position_update == "symplectic" else p.x + 0.5 * dt * (p.v + v_new)
         if m.shifting > 0:
             vmax = float(np.max(np.linalg.norm(v_new, axis=1))) if p.n else 0.0
             shift = shifting_displacement(vol, pairs_s, free & active, m.shifting * self.h * vmax * dt, p.spacing)

@@ -198,6 +198,7 @@ def build_suspension(case: Case) -> FlowSolver:
         jitter_spacings=r.jitter_spacings, seed=r.seed, dim=g.dim,
         surface_tension=surface_tension(case) if continuum(case) else 0.0,
         contact_angle_deg=case.solids.contact_angle_deg)
+    solver.models.position_update = f.position_update
     if transfer:
         solver.models.evaporation = transfer_evaporation(case)
         solver.p.T = np.full(solver.p.n, float(case.initial.temperature_K))
