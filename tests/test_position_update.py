@@ -61,3 +61,56 @@ def test_a_suspension_case_takes_its_position_update():
     case = builtin_case("suspension-large-strong", ["flow.position_update='symplectic'", "geometry.radius_m=2e-3"])
     assert build_suspension(case).models.position_update == "symplectic"
     assert build_suspension(builtin_case("suspension-large-strong", ["geometry.radius_m=2e-3"])).models.position_update == "trapezoid"
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_the_torque_removal_leaves_each_body_without_torque_and_its_force_alone(dim, rng):
+    from dropsph.physics.momentum import without_net_torque
+
+    x = rng.normal(size=(40, dim))
+    a = rng.normal(size=(40, dim))
+    m = rng.uniform(0.5, 2.0, size=40)
+    body = np.repeat([0, 1], 20)
+    out = without_net_torque(a, x, m, (2, body))
+    for b in (0, 1):
+        sel = body == b
+        centre = np.sum(m[sel, None] * x[sel], axis=0) / m[sel].sum()
+        r = x[sel] - centre
+        torque = r[:, 0] * out[sel, 1] - r[:, 1] * out[sel, 0] if dim == 2 else np.cross(r, out[sel])
+        assert np.allclose(np.sum(m[sel].reshape(20, *([1] * (dim == 3))) * torque, axis=0), 0.0, atol=1e-12)
+        assert np.allclose(np.sum(m[sel, None] * out[sel], axis=0), np.sum(m[sel, None] * a[sel], axis=0), atol=1e-12)
+        # what was taken out is one rigid rotation of the body: zero on its centre, linear in x
+        d = a[sel] - out[sel]
+        fit, *_ = np.linalg.lstsq(np.c_[x[sel] - centre], d, rcond=None)
+        assert np.allclose((x[sel] - centre) @ fit, d, atol=1e-12) and np.allclose(fit, -fit.T, atol=1e-12)
+
+
+def test_a_spinning_pair_force_droplet_keeps_its_angular_momentum_with_the_symplectic_update(monkeypatch):
+    """Without viscosity every force but the pressure is central about ``x^n``; the symplectic
+    update keeps ``sum m x x v`` exactly for such forces, and the pressure force (central about
+    ``x*``) is kept from adding its torque: the angular momentum after five steps to 1e-12;
+    without the torque removal it changes by far more (the spin-up of the 3-D sphere)."""
+    from dropsph import isph
+
+    def spin(remove=True):
+        s = suspension_droplet(10, L0, 4, 7, relax=0.05, layers_per_s=0.0, dim=2, solids=False)
+        s.models.viscosity, s.models.position_update = 0.0, "symplectic"
+        c = s.p.x.mean(axis=0)
+        s.p.v = 0.02 * np.c_[-(s.p.x[:, 1] - c[1]), s.p.x[:, 0] - c[0]] / (10 * L0)
+        if not remove:
+            monkeypatch.setattr(isph, "without_net_torque", lambda a, *args: a)
+        m = s.flow_mass
+
+        def L():
+            r = s.p.x - s.p.x.mean(axis=0)
+            return float(np.sum(m * (r[:, 0] * s.p.v[:, 1] - r[:, 1] * s.p.v[:, 0])))
+
+        before = L()
+        for _ in range(5):
+            s.step(min(5e-3, s.stable_dt()))
+        return abs(L() / before - 1.0)
+
+    kept, lost = spin(), spin(remove=False)
+    print(f"angular momentum after 5 steps: {kept:.2e} with the torque removal, {lost:.2e} without")
+    assert kept < 1e-12
+    assert lost > 1e-9

@@ -13,8 +13,8 @@ One step of :meth:`FlowSolver.step`, in this fixed order (Shao & Lo 2003; Koshiz
    force too, and rigid discs the liquid surface's pull at their contact lines and, in step 4, the
    liquid's pressure on them (not the surface force on their own particles);
 4. corrector ``v^{n+1} = v* - dt grad p / rho`` (eq 19), ``x^{n+1} = x^n + dt (v^n + v^{n+1})/2``
-   (``position_update = "symplectic"``: ``x^n + dt v^{n+1}``, as the rigid bodies move), plus
-   optional particle shifting (:mod:`dropsph.physics.shifting`) of liquid particles;
+   (``position_update = "symplectic"``: ``x^n + dt v^{n+1}`` as the rigid bodies move, less the pressure
+   force's torque about ``x^n``, :func:`~.physics.momentum.without_net_torque`), and :mod:`~.physics.shifting`;
 5. rigid bodies: each body's particles take the body's rigid velocity (momentum conserving) and
    move rigidly from ``x^n`` (:mod:`dropsph.physics.rigid`); bodies closer than ``l0`` to each
    other or to fixed particles are pushed apart (inelastic contact);
@@ -41,7 +41,7 @@ from .particles import Particles, Phase
 from .physics.capillarity import (capillary_time_step, csf_acceleration, free_surface_curvature, interior_curvature,
                                   surface_curvature, without_net_force)
 from .physics.pairwise import cohesion_acceleration
-from .physics.momentum import pressure_acceleration, viscous_acceleration
+from .physics.momentum import pressure_acceleration, viscous_acceleration, without_net_torque
 from .physics.exact_operator import ExactOperator
 from .physics.projection import (PressureSolver, divergence, exact_projection_operator, free_surface,
                                  free_surface_renormalisation, ppe_matrix, renormalised_rows)
@@ -67,16 +67,14 @@ class FlowModels:
     ``cutoff_spacings``, ``relax`` weight of the density-invariant source (the fraction of the density
     error it corrects per step; below :data:`RELAX_MIN_STEP` scaled with the step, so that its 1/dt
     velocity stays bounded; with a surface tension only where no free-surface particle is in the
-    support: there the sum is short by the kernel's truncation, and correcting it stirred a drop at
-    rest to 37 % of its capillary velocity),
-    ``free_surface_threshold`` (fraction of ``dim`` for ``div r``), ``tol``: relative residual of an iterative PPE solve
-    (:class:`~dropsph.physics.projection.PressureSolver`; for the exact projection the divergence left
-    after it relative to the predictor's; the direct solve of small systems is exact); ``ppe``: ``"exact"`` (the PPE
-    matrix is the product of the SPH divergence and eq 19's gradient, so the corrected velocity is
-    divergence-free to solver tolerance) or ``"shao-lo"`` (Shao & Lo's approximate Laplacian);
+    support, where the kernel's truncation shortens the sum: correcting it stirred a drop at rest),
+    ``free_surface_threshold`` (fraction of ``dim`` for ``div r``), ``tol``: relative residual of an iterative PPE
+    solve (:class:`~dropsph.physics.projection.PressureSolver`: the divergence left relative to the predictor's;
+    the direct solve of small systems is exact); ``ppe``: ``"exact"`` (the PPE is the product of the SPH
+    divergence and eq 19's gradient: divergence-free to the solver's tolerance) or ``"shao-lo"`` (Shao & Lo's Laplacian);
     ``shifting``: coefficient ``A`` of Lind et al.'s particle shifting (0: off; about 2 in long runs);
-    ``position_update``: ``"trapezoid"`` or ``"symplectic"`` (step 4 above; the trapezoid is not
-    symplectic and stirs a pair-force liquid in proportion to the step, docs/method.md); ``evaporation``: e.g. :class:`~dropsph.physics.evaporation.ScaledEvaporation`, applied after the
+    ``position_update``: ``"trapezoid"`` or ``"symplectic"`` (step 4; the trapezoid stirs a pair-force
+    liquid in proportion to the step, docs/method.md); ``evaporation``: e.g. :class:`~dropsph.physics.evaporation.ScaledEvaporation`, applied after the
     corrector (None: no drying); ``surface_tension`` N/m of the liquid's free surface as a
     balanced continuum surface force (:mod:`dropsph.physics.capillarity`; 0: none; with solids
     only in 2-D, on a fixed flat wall or rigid discs, with a ``wetting``:
@@ -278,6 +276,8 @@ class FlowSolver:
             # renormalised free-surface rows do not cancel pairwise: the net force of pressure and
             # surface tension together on each body is taken out (a uniform, divergence-free shift)
             a_p = without_net_force(a_s + a_p, self.flow_mass, pairs_s, groups) - a_s
+        if m.position_update == "symplectic" and not (self.boundaries.mirror or self.boundaries.periodic):
+            a_p = without_net_torque(a_p, p.x, self.flow_mass, connected_groups(pairs_s, active))  # central about x*
         v_new = v_star + dt * a_p
         if m.wetting is not None and self.bodies is not None and kappa is not None:
             v_new = self._liquid_on_bodies(v_new, dt, a_s, pres, renormal, pairs_s, active)

@@ -68,3 +68,37 @@ def viscous_acceleration(v, m, rho, mu, pairs: PairList, eta: float) -> np.ndarr
                  np.broadcast_to(np.asarray(mu, float), (pairs.n,)).copy(), pairs.indptr, pairs.j, pairs.sign,
                  pairs.xij, pairs.r, pairs.dwdr, float(eta) ** 2, out)
     return out
+
+
+def without_net_torque(a, x, m, groups) -> np.ndarray:
+    """``a`` (N, dim) [m s^-2] less, on each connected body (``groups``: ``(count, label)`` as from
+    :func:`~dropsph.neighbours.connected_groups`), the rigid rotation ``alpha x (x - X)`` about its
+    centre of mass ``X`` that carries its net torque: ``I alpha = sum m (x - X) x a``.  Used on the
+    projection's pressure acceleration, which is central about the predicted positions ``x*`` but
+    moves the particles from ``x^n``: its torque about ``x^n``, ``-dt sum m v* x a_p``, spun a
+    pair-force sphere at rest up from round-off (docs/method.md).  A rigid rotation has no SPH
+    divergence (``(omega x x_ij) . grad W_ij = 0``), so the projection stays divergence-free, and
+    no net force.  ``x`` m, ``m`` kg."""
+    a = np.array(a, float)
+    count, body = groups
+    dim = x.shape[1]
+    mass = np.bincount(body, weights=m, minlength=count)
+    centre = np.stack([np.bincount(body, weights=m * x[:, k], minlength=count) for k in range(dim)], axis=1)
+    r = x - (centre / np.where(mass > 0, mass, 1.0)[:, None])[body]
+    r2 = np.einsum("na,na->n", r, r)
+    if dim == 2:
+        torque = np.bincount(body, weights=m * (r[:, 0] * a[:, 1] - r[:, 1] * a[:, 0]), minlength=count)
+        inertia = np.bincount(body, weights=m * r2, minlength=count)
+        alpha = np.divide(torque, inertia, out=np.zeros(count), where=inertia > 0)[body]
+        return a - alpha[:, None] * np.stack([-r[:, 1], r[:, 0]], axis=1)
+    torque = np.stack([np.bincount(body, weights=m * t, minlength=count) for t in np.cross(r, a).T], axis=1)
+    inertia = np.zeros((count, 3, 3))
+    for p in range(3):
+        for q in range(3):
+            inertia[:, p, q] = np.bincount(body, weights=m * ((r2 if p == q else 0.0) - r[:, p] * r[:, q]), minlength=count)
+    scale = np.trace(inertia, axis1=1, axis2=2) / 3.0
+    ok = np.linalg.det(inertia) > (1e-9 * scale) ** 3
+    alpha = np.zeros((count, 3))
+    if np.any(ok):
+        alpha[ok] = np.linalg.solve(inertia[ok], torque[ok][:, :, None])[:, :, 0]
+    return a - np.cross(alpha[body], r)
