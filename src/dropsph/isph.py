@@ -224,7 +224,7 @@ class FlowSolver:
         pairs_s = self.verlet().pairs(x_star, active)
         vol = self.flow_mass / p.rho
         free = free_surface(vol, pairs_s, m.free_surface_threshold) | ~active
-        kappa = renormal = None
+        kappa = renormal = groups = None
         if m.surface_tension > 0:
             groups = connected_groups(pairs_s, active)  # inactive particles have no pairs: each a group of its own
             if m.wetting is None:
@@ -277,7 +277,7 @@ class FlowSolver:
             # surface tension together on each body is taken out (a uniform, divergence-free shift)
             a_p = without_net_force(a_s + a_p, self.flow_mass, pairs_s, groups) - a_s
         if m.position_update == "symplectic" and not (self.boundaries.mirror or self.boundaries.periodic):
-            a_p = without_net_torque(a_p, p.x, self.flow_mass, connected_groups(pairs_s, active))  # central about x*
+            a_p = without_net_torque(a_p, p.x, self.flow_mass, groups or connected_groups(pairs_s, active))  # central about x*
         v_new = v_star + dt * a_p
         if m.wetting is not None and self.bodies is not None and kappa is not None:
             v_new = self._liquid_on_bodies(v_new, dt, a_s, pres, renormal, pairs_s, active)
