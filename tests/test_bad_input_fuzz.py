@@ -84,7 +84,7 @@ def _setup(kind: str, place: Path, finished: Path):
         (place / "sweep.toml").mkdir()
         return ("sweep", "sweep.toml"), "sweep.toml"
     if kind in ("sweep out is a file", "sweep out parent is a file", "sweep out NUL"):
-        (place / "s.toml").write_text('base = "suspension-small-weak"\n[grid]\n"solids.contact_angle_deg" = [85.2, 66.1]\n')
+        (place / "s.toml").write_text('base = "suspension-small-weak"\n[grid]\n"solids.contact_angle_deg" = [85.7, 72.2]\n')
         (place / "file").write_text("x")
         out = {"sweep out is a file": "file", "sweep out parent is a file": "file/s", "sweep out NUL": "s\0x"}[kind]
         return ("sweep", "s.toml", "--out", out), "--out"

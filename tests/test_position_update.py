@@ -58,9 +58,9 @@ def test_the_trapezoid_stirs_a_pair_force_liquid_in_proportion_to_the_step_and_t
 
 
 def test_a_suspension_case_takes_its_position_update():
-    case = builtin_case("suspension-large-strong", ["flow.position_update='symplectic'", "geometry.radius_m=2e-3"])
-    assert build_suspension(case).models.position_update == "symplectic"
-    assert build_suspension(builtin_case("suspension-large-strong", ["geometry.radius_m=2e-3"])).models.position_update == "trapezoid"
+    case = builtin_case("suspension-large-strong", ["flow.position_update='trapezoid'", "geometry.radius_m=2e-3"])
+    assert build_suspension(case).models.position_update == "trapezoid"
+    assert build_suspension(builtin_case("suspension-large-strong", ["geometry.radius_m=2e-3"])).models.position_update == "symplectic"
 
 
 @pytest.mark.parametrize("dim", [2, 3])

@@ -35,4 +35,4 @@ def test_user_guide_sweep_example_is_a_valid_sweep(tmp_path):
     path.write_text(text)
     spec, folder = load_sweep(path)
     runs = resolve_cases(spec, folder)
-    assert len(runs) == 6 and runs[0][1].solids.contact_angle_deg == 85.2 and runs[-1][1].geometry.solid_pitch_spacings == 8.0
+    assert len(runs) == 6 and runs[0][1].solids.contact_angle_deg == 85.7 and runs[-1][1].geometry.solid_pitch_spacings == 8.0

@@ -7,8 +7,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from dropsph.calibrate import (PAIR_CONTACT_ANGLES, PAIR_REFERENCE, PAIR_TENSION_PER_S, flat_surface_tension,
-                               liquid_solid_factor, pair_contact_angle, pair_strength, pair_tension)
+from dropsph.calibrate import (PAIR_CONTACT_ANGLE_ERRORS, PAIR_CONTACT_ANGLES, PAIR_REFERENCE, PAIR_TENSION_PER_S,
+                               flat_surface_tension, liquid_solid_factor, pair_contact_angle, pair_strength,
+                               pair_tension, resolved_factors)
 from dropsph.config import CaseError
 from dropsph.properties import water_surface_tension
 from dropsph.scenarios import case_data, load_case, validate
@@ -31,12 +32,21 @@ def test_the_stored_tension_is_the_reference_and_scales_with_the_lattice():
     assert ratio != pytest.approx(1.0, abs=0.05)
 
 
-def test_the_contact_angle_table_falls_with_the_factor_and_inverts():
+def test_the_contact_angle_table_falls_with_the_factor_and_inverts_where_it_resolves_it():
     f = np.array([a for a, _ in PAIR_CONTACT_ANGLES])
     theta = np.array([b for _, b in PAIR_CONTACT_ANGLES])
-    assert len(f) >= 5 and np.all(np.diff(f) > 0) and np.all(np.diff(theta) < 0)
-    for factor, angle in PAIR_CONTACT_ANGLES:  # the stored angles give back their factors exactly
+    n = resolved_factors()
+    assert n >= 4 and np.all(np.diff(f) > 0) and np.all(np.diff(theta[:n]) < 0)
+    error = np.array(PAIR_CONTACT_ANGLE_ERRORS)
+    if n < len(f):  # the first factor past the resolved ones is within two standard errors or above
+        assert theta[n - 1] - theta[n] <= 2.0 * np.hypot(error[n - 1], error[n])
+    for factor, angle in PAIR_CONTACT_ANGLES[:n]:  # the stored angles give back their factors exactly
         assert liquid_solid_factor(angle) == factor and pair_contact_angle(factor) == angle
+    for factor, angle in PAIR_CONTACT_ANGLES[n:]:  # reported for the factor, not an angle that selects it
+        assert pair_contact_angle(factor) == angle
+        if angle < theta[n - 1]:
+            with pytest.raises(ValueError, match="give flow.liquid_solid instead"):
+                liquid_solid_factor(angle)
     mid = 0.5 * (theta[1] + theta[2])
     assert f[1] < liquid_solid_factor(mid) < f[2]
     assert pair_contact_angle(liquid_solid_factor(mid)) == pytest.approx(mid, abs=1e-12)
@@ -47,15 +57,20 @@ def test_the_contact_angle_table_falls_with_the_factor_and_inverts():
 
 @pytest.mark.parametrize("name", sorted(PAPER))
 def test_the_paper_cases_are_given_in_sigma_and_theta_and_keep_their_pair_force(name):
+    """Every case gives its tension; its wetting by the angle where an angle selects the factor
+    (the weak 0.9 and the strong 1.2), by the factor where it does not (1.5, past the resolved
+    factors of the calibration), its angle then reported."""
     case = load_case(name)
-    assert case.liquid.surface_tension_N_m is not None and "contact_angle_deg" in case.solids.model_fields_set
-    assert "cohesion_m_s2" not in case.flow.model_fields_set and "liquid_solid" not in case.flow.model_fields_set
+    by_angle = PAPER[name] <= PAIR_CONTACT_ANGLES[resolved_factors() - 1][0]
+    assert case.liquid.surface_tension_N_m is not None and "cohesion_m_s2" not in case.flow.model_fields_set
+    assert ("contact_angle_deg" in case.solids.model_fields_set) == by_angle
+    assert ("liquid_solid" in case.flow.model_fields_set) == (not by_angle)
     assert pair_parameters(case) == (1.0, PAPER[name])
     again = validate(case_data(case))  # config.toml reads back to the same pair force
     assert pair_parameters(again) == (1.0, PAPER[name]) and case_data(again) == case_data(case)
     summary = capillarity_summary(case)
     assert summary["surface_tension_N_m"] == case.liquid.surface_tension_N_m
-    assert summary["contact_angle_deg"] == case.solids.contact_angle_deg
+    assert summary["contact_angle_deg"] == (case.solids.contact_angle_deg if by_angle else pair_contact_angle(PAPER[name]))
     assert summary["capillary_number"] == pytest.approx(
         case.flow.viscosity_Pa_s * case.drying.layers_per_s * case.geometry.spacing_m / case.liquid.surface_tension_N_m)
 

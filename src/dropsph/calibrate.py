@@ -52,6 +52,11 @@ from .neighbours import Boundaries, build_pairs
 from .particles import Particles, Phase
 from .physics.pairwise import pair_force, strength_table
 
+#: The position update of every measurement here and of the stored calibrations below: the
+#: suspension cases' default (``flow.position_update``; the trapezoid stirs a pair-force liquid in
+#: proportion to the step, docs/method.md).
+POSITION_UPDATE = "symplectic"
+
 
 def flat_surface_tension(s: float, spacing: float = 0.25e-3, cutoff_spacings: float = 3.1, density: float = 998.0,
                          width_spacings: int = 8, thickness_spacings: int = 20, dim: int = 2) -> float:
@@ -126,7 +131,8 @@ class SlabResult:
 def relaxed_surface_tension(s: float, width_spacings: int = 16, thickness_spacings: int = 24, spacing: float = 0.25e-3,
                             density: float = 998.0, viscosity: float = 1e-3, settle_s: float = 0.3,
                             average_s: float = 0.3, dt_max: float | None = None,
-                            cutoff_spacings: float = 3.1, dim: int = 2) -> SlabResult:
+                            cutoff_spacings: float = 3.1, dim: int = 2,
+                            position_update: str = POSITION_UPDATE) -> SlabResult:
     """Mechanical surface tension [N/m] of a relaxed, periodic liquid slab for the pair strength
     ``s`` [m s^-2] (see the module docstring; ``dim`` 2: periodic along x, 3: along x and y, the
     normal the last axis).  ``dt_max`` [s] defaults to ``2.5e-4 / sqrt(s / 1 m s^-2)``; times in s."""
@@ -138,7 +144,8 @@ def relaxed_surface_tension(s: float, width_spacings: int = 16, thickness_spacin
     p = Particles.from_arrays(x, Phase.LIQUID, spacing, 300.0, density)
     periodic = tuple((a, 0.0, L) for a in range(dim - 1))
     solver = FlowSolver(p, FlowModels(density=density, viscosity=viscosity, cohesion=strength_table(s),
-                                      cutoff_spacings=cutoff_spacings), Boundaries(periodic=periodic))
+                                      cutoff_spacings=cutoff_spacings, position_update=position_update),
+                        Boundaries(periodic=periodic))
     cutoff = cutoff_spacings * spacing
     samples = _sampled(solver, settle_s + average_s, dt_max, settle_s,
                        lambda sv: _slab_tension(sv.p.x, sv.p.v, sv.pairs(), spacing, cutoff, s, density, L), wrap=L)
@@ -180,7 +187,8 @@ class LaplaceResult:
 def _liquid_disc(radius_spacings, spacing, s, density, viscosity):
     x = ball(radius_spacings * spacing, spacing, 2)
     p = Particles.from_arrays(x, Phase.LIQUID, spacing, 300.0, density)
-    return FlowSolver(p, FlowModels(density=density, viscosity=viscosity, cohesion=strength_table(s)))
+    return FlowSolver(p, FlowModels(density=density, viscosity=viscosity, cohesion=strength_table(s),
+                                    position_update=POSITION_UPDATE))
 
 
 def laplace_surface_tension(s: float, radius_spacings: float = 10.0, spacing: float = 0.25e-3, density: float = 998.0,
@@ -269,7 +277,7 @@ def sessile_cap(radius_spacings: float, spacing: float, start_deg: float = 90.0)
 def contact_angle(liquid_solid: float, s: float = 1.0, radius_spacings: float = 10.0, spacing: float = 0.25e-3,
                   density: float = 998.0, viscosity: float = 1e-3, settle_s: float = 0.6, average_s: float = 0.6,
                   dt_max: float = 2e-3, sample_every_s: float = 0.02, seed: int | None = None,
-                  start_deg: float = 90.0) -> ContactAngleResult:
+                  start_deg: float = 90.0, position_update: str = POSITION_UPDATE) -> ContactAngleResult:
     """Contact angle [deg] of a sessile liquid drop on a solid slab for the liquid-solid factor.
 
     The slab (four particle layers, eight drop radii wide) is one free rigid body, like the
@@ -290,7 +298,8 @@ def contact_angle(liquid_solid: float, s: float = 1.0, radius_spacings: float = 
     x = np.vstack([slab, drop])
     phase = np.concatenate([np.full(len(slab), Phase.SOLID), np.full(len(drop), Phase.LIQUID)]).astype(np.int8)
     p = Particles.from_arrays(x, phase, spacing, 300.0, density, body=np.where(phase == Phase.SOLID, 0, -1))
-    models = FlowModels(density=density, viscosity=viscosity, cohesion=strength_table(s, liquid_solid=liquid_solid))
+    models = FlowModels(density=density, viscosity=viscosity, cohesion=strength_table(s, liquid_solid=liquid_solid),
+                        position_update=position_update)
     solver = FlowSolver(p, models)
     fits = _sampled(solver, settle_s + average_s, dt_max, settle_s, lambda sv: _angle_on_slab(sv, spacing),
                     every=sample_every_s)
@@ -308,18 +317,31 @@ PAIR_REFERENCE = (0.25e-3, 998.0, 3.1)
 
 #: Surface tension of the pair force per unit strength [N m^-1 per m s^-2] at
 #: :data:`PAIR_REFERENCE` with water's viscosity and steps of at most 0.25 ms: the mean of relaxed
-#: periodic slabs (:func:`relaxed_surface_tension`; ``dropsph calibrate --slab``), by dimension.
-#: 2-D: slabs 8, 16, 32 spacings wide give 2.8836, 2.8856, 2.8841e-4 (docs/method.md); 3-D: a
-#: slab of 8 x 8 x 12 spacings, 7.580e-4 (standard error 3.4e-6; its lattice 7.283e-4).
-PAIR_TENSION_PER_S = {2: 2.884e-4, 3: 7.580e-4}
+#: periodic slabs (:func:`relaxed_surface_tension`; ``dropsph calibrate --slab``), by dimension,
+#: with the symplectic position update (:data:`POSITION_UPDATE`).  2-D: slabs 8, 16, 32 spacings
+#: wide give 2.8839, 2.8854, 2.8836e-4, and 2.8859e-4 with steps of 0.5 ms (the trapezoid gave
+#: 2.8836, 2.8856, 2.8841e-4); 3-D: a slab of 8 x 8 x 12 spacings, 7.696e-4 (the trapezoid
+#: 7.580e-4; its lattice 7.283e-4).
+PAIR_TENSION_PER_S = {2: 2.884e-4, 3: 7.696e-4}
 
 #: Contact angle [deg] of the pair force's liquid on a slab of solid particles, by liquid-solid
-#: factor: the mean over four seeded sessile drops of 20 spacings radius (the suspension droplets'
+#: factor: the mean over seeded sessile drops of 20 spacings radius (the suspension droplets'
 #: radius) at s = 1 m s^-2, each averaged over 1.2 s after 0.6 s of settling (:func:`contact_angle`,
-#: ``average_s=1.2``, ``seed`` 1-4), 2-D.  Standard errors of the means 0.9-2.3 deg; above a factor
-#: of 1.1 the angle hardly falls.  Not a static angle: a damped drop's contact line stops anywhere
-#: in a window of at least 47 deg at factor 0.9 (``start_deg`` 60 and 120; docs/method.md).
-PAIR_CONTACT_ANGLES = ((0.5, 133.3), (0.7, 107.9), (0.9, 85.2), (1.1, 66.8), (1.2, 66.1), (1.3, 63.5), (1.5, 61.9))
+#: ``average_s=1.2``; ``seed`` 1-4, and 9-12 above a factor of 1), 2-D, with the symplectic position
+#: update; :data:`PAIR_CONTACT_ANGLE_ERRORS` are the standard errors of the means.  Not a static
+#: angle: the drop starts as a half disc and its contact line stops where it pins on the slab's
+#: lattice (docs/method.md); from a factor of 1.2 on the angle no longer falls (72-73 deg).
+PAIR_CONTACT_ANGLES = ((0.5, 119.0), (0.7, 100.0), (0.9, 85.7), (1.1, 76.4), (1.2, 72.2), (1.3, 73.1), (1.5, 72.4))
+PAIR_CONTACT_ANGLE_ERRORS = (1.1, 0.5, 0.7, 1.0, 1.3, 1.2, 0.9)
+
+
+def resolved_factors() -> int:
+    """How many factors of :data:`PAIR_CONTACT_ANGLES`, from the weakest, an angle resolves: each
+    one's mean angle below the previous one's by more than two combined standard errors.  An
+    angle maps to a factor only among them (:func:`liquid_solid_factor`)."""
+    theta, error = np.array([b for _, b in PAIR_CONTACT_ANGLES]), np.array(PAIR_CONTACT_ANGLE_ERRORS)
+    falls = theta[:-1] - theta[1:] > 2.0 * np.hypot(error[:-1], error[1:])
+    return int(1 + (np.argmin(falls) if not np.all(falls) else falls.size))
 
 
 def pair_tension(s: float, spacing: float, density: float, cutoff_spacings: float, dim: int = 2) -> float:
@@ -357,11 +379,13 @@ def pair_contact_angle(liquid_solid: float) -> float:
 
 
 def liquid_solid_factor(contact_angle_deg: float) -> float:
-    """The liquid-solid factor whose contact angle (:data:`PAIR_CONTACT_ANGLES`, linear between
-    its angles) is ``contact_angle_deg``; ValueError outside the angles the pair force reaches."""
-    f, theta = _angle_table()
+    """The liquid-solid factor whose contact angle (:data:`PAIR_CONTACT_ANGLES` among the
+    :func:`resolved_factors`, linear between their angles) is ``contact_angle_deg``; ValueError
+    outside the angles they span (a stronger wetting is given by its factor, ``flow.liquid_solid``)."""
+    f, theta = (a[:resolved_factors()] for a in _angle_table())
     lo, hi = theta[-1], theta[0]
     if not lo <= contact_angle_deg <= hi:
         raise ValueError(f"the pair force's contact angles span {lo:g}-{hi:g} deg (liquid-solid factors "
-                         f"{f[-1]:g}-{f[0]:g}, calibrated on a flat slab)")
+                         f"{f[-1]:g}-{f[0]:g}, calibrated on a flat slab; above {f[-1]:g} the angle no longer "
+                         f"falls: give flow.liquid_solid instead)")
     return float(np.interp(contact_angle_deg, theta[::-1], f[::-1]))

@@ -53,7 +53,7 @@ class Flow(_Section):
     solid_solid: float = Field(1.0, ge=0, le=10, description="solid-solid factor of s (with flow.capillarity = continuum: of flow.cohesion_m_s2, the solids' attraction)")
     liquid_liquid: float = Field(1.0, ge=0, le=10, description="liquid-liquid factor of s")
     shifting: float = Field(0.0, ge=0, le=10, description="particle shifting coefficient (Lind et al. 2012), 0 = off")
-    position_update: Literal["trapezoid", "symplectic"] = Field("trapezoid", description="moving particles' position update: trapezoid = x + dt (v_old + v_new)/2 (the validated results); symplectic = x + dt v_new, as the rigid bodies move, less the pressure force's torque on each body about the old positions (a pair-force liquid at rest 14-16 times calmer; the 3-D sphere no longer spins up; docs/method.md)")
+    position_update: Literal["trapezoid", "symplectic"] = Field("symplectic", description="moving particles' position update: symplectic = x + dt v_new, as the rigid bodies move, less the pressure force's torque on each body about the old positions (the pair force's calibrations are made with it); trapezoid = x + dt (v_old + v_new)/2, which stirs a pair-force liquid in proportion to the step (14-16 times faster at rest; docs/method.md)")
     relax: float = Field(0.05, ge=0, le=1, description="weight of the density-invariant PPE source, which closes the vacancies left by evaporated particles (0: divergence-free projection only)")
 
 

@@ -39,7 +39,7 @@ from .statistics import describe, excludes_zero, welch
 
 SUSPENSION = ("suspension-large-strong", "suspension-large-weak", "suspension-small-strong", "suspension-small-weak")
 CONTROL = ("suspension-control", "suspension-large-strong", ('name="suspension-control"', "geometry.solids=false"))
-PERTURBED = ("suspension-small-weak", "solids.contact_angle_deg", 85.2 * 1.001)  # a 0.1 % change of one input
+PERTURBED = ("suspension-small-weak", "solids.contact_angle_deg", 85.7 * 1.001)  # a 0.1 % change of one input
 JITTER_SPACINGS = 0.05
 FALLING_STAGE = 0.4  # every run reaches it within its 2 s (the four end at 28-37 % of their liquid)
 CRUST_STAGE = 0.5
