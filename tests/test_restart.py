@@ -340,6 +340,25 @@ def test_a_killed_sessile_drop_resumes_bit_for_bit(tmp_path, run_cli):
         "--set", "run.snapshot_every=5", "--set", "run.checkpoint_wall_s=0.05", "--set", "solids.contact_angle_deg=120"])
 
 
+def test_a_sessile_drop_checkpointed_at_an_output_time_still_measures_its_angle():
+    """A checkpoint can fall after the step that reaches an output time and before its row; the
+    row after the resume measures the angle from the last step's free surface, as without it."""
+    import pickle
+
+    from dropsph.scenarios import builtin_case
+    from dropsph.scenarios.capillary_drop import SessileDropJob
+
+    job = SessileDropJob(builtin_case("sessile-drop", ["run.t_end_s=0.004", "run.output_interval_s=0.002",
+                                                       "solids.contact_angle_deg=120"]))
+    while job.model.t < 0.002 * (1 - 1e-12):
+        job.advance(0.002)
+        job.after_step()
+    resumed = pickle.loads(pickle.dumps(job, protocol=pickle.HIGHEST_PROTOCOL))
+    row = job.observe()
+    assert row["contact_angle_deg"] != 90.0 and row["contact_angle_deg"] == row["contact_angle_deg"]
+    assert resumed.observe() == row
+
+
 def test_a_killed_continuum_suspension_resumes_bit_for_bit(tmp_path, run_cli):
     """The continuum capillarity of a suspension (surface force, contact-line model on five discs) resumes
     from its checkpoint to the same result as an uninterrupted run."""

@@ -19,7 +19,7 @@ base = "suspension-small-weak"
 "run.checkpoint_wall_s" = 0.2
 "geometry.radius_m" = 2.5e-3
 [grid]
-"solids.contact_angle_deg" = [120.0, 70.0]
+"solids.contact_angle_deg" = [110.0, 80.0]
 "geometry.solid_pitch_spacings" = [6.0, 7.0, 8.0]
 [figure]
 x = "solids.contact_angle_deg"
@@ -80,7 +80,7 @@ def test_sweep_survives_a_killed_worker_and_restarts_only_the_missing_runs(tmp_p
     rows = _table(out / "sweep.csv")
     assert len(rows) == 6 and all(row["status"] == "ok" for row in rows)
     assert sorted({(row["solids.contact_angle_deg"], row["geometry.solid_pitch_spacings"]) for row in rows}) == sorted(
-        (a, b) for a in ("120.0", "70.0") for b in ("6.0", "7.0", "8.0"))
+        (a, b) for a in ("110.0", "80.0") for b in ("6.0", "7.0", "8.0"))
     # the runs finished before the kill were not run again; the others were
     for name, mtime in done.items():
         assert (out / "runs" / name / "summary.json").stat().st_mtime_ns == mtime

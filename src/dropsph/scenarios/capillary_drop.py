@@ -174,11 +174,17 @@ class SessileDropJob(CapillaryDropJob):
         CaseJob.__init__(self, case, solver, domain=grown_box(solver.p.x, 20.0))
         self.sigma = self.model.models.surface_tension
         self.radius = case.geometry.radius_m
+        self.free = None
+
+    def after_step(self) -> None:
+        # the last step's free-surface flags, kept by the job (a checkpoint, taken after a step,
+        # does not keep the solver's diagnostics of it, and the row may come after a resume)
+        self.free = self.model.last.get("free")
 
     def observe(self) -> dict:
         s, p = self.model, self.model.p
         liquid = p.phase == Phase.LIQUID
-        free = s.last.get("free")
+        free = self.free
         angle = s.models.wetting.cap_angle(p.x, free & liquid, p.spacing) if free is not None else 90.0
         return {"t_s": s.t, "rms_speed_m_s": math.sqrt(float(np.mean(np.sum(p.v[liquid] ** 2, axis=1)))),
                 "contact_angle_deg": angle, "steps": s.steps}
