@@ -155,3 +155,23 @@ def test_the_installed_command_runs():
     assert r.returncode == 0 and r.stdout.startswith("dropsph ")
     r = subprocess.run([sys.executable, "-m", "dropsph.cli", "run", "no-such-case"], capture_output=True, text=True)
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
+
+
+def _subcommands() -> list[str]:
+    import argparse
+
+    from dropsph.cli import build_parser
+
+    action = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
+    return sorted(action.choices)
+
+
+@pytest.mark.parametrize("command", [[]] + [[name] for name in _subcommands()], ids=lambda c: " ".join(c) or "dropsph")
+def test_every_help_text_prints(capsys, command):
+    with pytest.raises(SystemExit) as e:
+        main([*command, "--help"])
+    assert e.value.code == 0
+    out = capsys.readouterr().out
+    assert out.startswith("usage: dropsph")
+    if not command:  # the overview names every subcommand
+        assert all(name in out for name in _subcommands())

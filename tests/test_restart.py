@@ -1,5 +1,6 @@
 """Checkpoints, restart after SIGKILL, and numerical failures (dropsph.loop, dropsph.run_folder)."""
 
+import json
 import os
 import signal
 import subprocess
@@ -11,6 +12,7 @@ import h5py
 import numpy as np
 import pytest
 
+from dropsph.checkpoint import FORMAT
 from dropsph.run_folder import read_checkpoint
 from reference_runs import WEAK_CONTINUUM
 
@@ -119,7 +121,7 @@ def test_porous_blow_up_names_the_field(tmp_path, run_cli):
     assert read_checkpoint(Path(str(out) + ".partial")).steps > 0
 
 
-@pytest.mark.parametrize("damage", ["truncate", "foreign", "garbage", "class", "version"])
+@pytest.mark.parametrize("damage", ["truncate", "foreign", "garbage", "class", "tree", "version"])
 def test_damaged_checkpoint_gives_one_line(tmp_path, run_cli, damage):
     out = tmp_path / "run"
     r = run_cli("run", *POROUS, "--out", out, "--set", "numerics.dt_fixed_s=0.05", "--set", "run.t_end_s=100",
@@ -131,12 +133,20 @@ def test_damaged_checkpoint_gives_one_line(tmp_path, run_cli, damage):
     elif damage == "foreign":
         with h5py.File(ck, "w") as f:
             f["data"] = np.arange(3)
-    elif damage == "garbage":
+    elif damage == "garbage":  # an array missing
         with h5py.File(ck, "r+") as f:
-            del f[".job/.state/.model"]
-    elif damage == "class":  # a class outside dropsph is never looked up
+            del f["arrays/0"]
+    elif damage in ("class", "tree"):
         with h5py.File(ck, "r+") as f:
-            f[".job"].attrs["kind"] = "object:os:system"
+            text = f["tree"][()].tobytes().decode()
+            del f["tree"]
+            if damage == "class":  # a class outside dropsph is never looked up
+                tree = json.loads(text)
+                tree[0] = "object:os:system"
+                text = json.dumps(tree)
+            else:  # the JSON text cut short
+                text = text[: len(text) // 2]
+            f["tree"] = np.frombuffer(text.encode(), np.uint8)
     else:
         with h5py.File(ck, "r+") as f:
             f.attrs["dropsph_version"] = "0.0.1"
@@ -177,7 +187,7 @@ def test_a_planted_pickle_checkpoint_is_refused_and_never_runs(tmp_path, run_cli
     marker = tmp_path / "payload.txt"
     _plant_pickle(Path(str(out) + ".partial"), marker)
     r = run_cli("run", "--resume", out)
-    assert r.returncode == 2 and "not a dropsph checkpoint of format dropsph-checkpoint-2" in r.stderr
+    assert r.returncode == 2 and f"not a dropsph checkpoint of format {FORMAT}" in r.stderr
     assert not marker.exists()
 
 

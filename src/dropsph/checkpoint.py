@@ -1,19 +1,24 @@
-"""Checkpoints as plain data: the full state of a run in a versioned HDF5 layout of arrays and
-scalars, which reading never executes.
+"""Checkpoints as plain data: the full state of a run as a JSON tree and its numpy arrays in a
+versioned HDF5 layout, which reading never executes.
 
-A job is written as a tree: numpy arrays become datasets; ``None``, booleans, integers, floats,
-complex numbers and strings become attributes; lists, tuples and dicts (string keys) become
-groups of their items; the case becomes its ``config.toml`` text (validated again on reading);
-any other object must be an instance of a class defined in ``dropsph`` (named by module and class
-name in the file) and is written as the group of its attributes (``__getstate__`` where the class
-has one).  Reading looks a class up only among the classes of ``dropsph``, makes the instance
-without calling its constructor and gives it back its attributes (``__setstate__`` where the
-class has one: the neighbour lists are rebuilt).  No pickle, no eval: a checkpoint from someone
-else is read as data or refused.
+The tree is written as nodes ``[tag, payload]``: scalars as their kind and value (``none``,
+``bool``, ``int``, ``float``, ``complex`` as ``[re, im]``, ``str``, ``np:<dtype>`` for numpy
+scalars, ``enum:<class>``; floats by their shortest exact repr, so they read back to the bit);
+``list`` and ``tuple`` with their nodes; ``dict`` (string keys) as ``[key, node]`` pairs; ``array``
+with the index of its dataset in the group ``arrays``; ``case`` as its ``config.toml`` text
+(validated again on reading); any other object must be an instance of a class defined in
+``dropsph`` and is written as ``object:<module>:<class>`` with the node of its attributes
+(``__getstate__`` where the class has one).  Reading looks a class up only among the classes of
+``dropsph``, makes the instance without calling its constructor and gives it back its attributes
+(``__setstate__`` where the class has one: the neighbour lists are rebuilt).  No pickle, no
+eval: a checkpoint from someone else is read as data or refused.  (One JSON text and one dataset
+per array: a checkpoint of a run with thousands of history rows is written in milliseconds,
+where an HDF5 attribute per scalar took seconds.)
 
 The file's root attributes: ``format`` (:data:`FORMAT`), ``dropsph_version`` (a checkpoint of
 another version is refused, naming both), ``t_s``, ``steps``, ``rows``, ``snapshots`` and
-``config_sha256`` of the run folder's ``config.toml``.
+``config_sha256`` of the run folder's ``config.toml``; the datasets ``tree`` (the job's JSON,
+UTF-8 bytes) and ``arrays/<k>``.
 """
 
 from __future__ import annotations
@@ -21,6 +26,7 @@ from __future__ import annotations
 import enum
 import hashlib
 import importlib
+import json
 import tomllib
 from pathlib import Path
 
@@ -31,8 +37,8 @@ from .config import Case, CaseError
 from .version import __version__
 
 CHECKPOINT = "checkpoint.h5"
-FORMAT = "dropsph-checkpoint-2"
-_KIND = "kind"
+FORMAT = "dropsph-checkpoint-3"
+_TREE, _ARRAYS = "tree", "arrays"
 
 
 class CheckpointError(CaseError):
@@ -44,60 +50,52 @@ def config_hash(config_toml: str) -> str:
 
 
 # --- encoding --------------------------------------------------------------------------------
-def _put(group: h5py.Group, key: str, value, toml_of) -> None:
-    """Write ``value`` under ``key`` in ``group``: a dataset or a group (with a ``kind`` attribute)
-    named ``.key``, or for scalars the attribute ``.key`` with its kind in ``.key:kind``."""
-    name = "." + key
+def _scalar(value):
+    """The node of a scalar, or ``None`` when ``value`` is not one."""
     if value is None:
-        group.attrs[name] = "none"
-        group.attrs[f"{name}:kind"] = "none"
-    elif isinstance(value, enum.Enum):
-        group.attrs[name] = value.value
-        group.attrs[f"{name}:kind"] = f"enum:{_class_name(type(value))}"
-    elif isinstance(value, (bool, np.bool_)):
-        group.attrs[name] = bool(value)
-        group.attrs[f"{name}:kind"] = "bool"
-    elif isinstance(value, (int, np.integer)):
-        group.attrs[name] = np.int64(value)
-        group.attrs[f"{name}:kind"] = "int" if isinstance(value, int) else f"np:{np.asarray(value).dtype.str}"
-    elif isinstance(value, (float, np.floating, complex, np.complexfloating)):
-        group.attrs[name] = value
-        group.attrs[f"{name}:kind"] = ("float" if type(value) is float else "complex" if type(value) is complex
-                                       else f"np:{np.asarray(value).dtype.str}")
-    elif isinstance(value, str):
-        group.attrs[name] = value
-        group.attrs[f"{name}:kind"] = "str"
-    elif isinstance(value, np.ndarray):
+        return ["none", None]
+    if isinstance(value, enum.Enum):
+        if not type(value).__module__.startswith("dropsph."):
+            raise TypeError(f"checkpoint: cannot store a {type(value).__module__}.{type(value).__qualname__}")
+        return [f"enum:{_class_name(type(value))}", int(value.value)]
+    if isinstance(value, (bool, np.bool_)):
+        return ["bool", bool(value)]
+    if isinstance(value, (int, np.integer)):
+        return ["int" if isinstance(value, int) else f"np:{np.asarray(value).dtype.str}", int(value)]
+    if isinstance(value, (float, np.floating)):
+        return ["float" if type(value) is float else f"np:{np.asarray(value).dtype.str}", float(value)]
+    if isinstance(value, (complex, np.complexfloating)):
+        return ["complex" if type(value) is complex else f"np:{np.asarray(value).dtype.str}",
+                [float(value.real), float(value.imag)]]
+    if isinstance(value, str):
+        return ["str", value]
+    return None
+
+
+def _node(value, arrays: list, toml_of):
+    """The JSON node of ``value``; its arrays are appended to ``arrays``."""
+    plain = _scalar(value)
+    if plain is not None:
+        return plain
+    if isinstance(value, np.ndarray):
         if value.dtype.kind not in "biufc":
             raise TypeError(f"checkpoint: cannot store an array of {value.dtype}")
-        group.create_dataset(name, data=value)
-    elif isinstance(value, Case):
-        sub = group.create_group(name)
-        sub.attrs[_KIND] = "case"
-        sub.attrs["toml"] = toml_of(value)
-    elif isinstance(value, (list, tuple)):
-        sub = group.create_group(name)
-        sub.attrs[_KIND] = type(value).__name__
-        sub.attrs["length"] = len(value)
-        for k, item in enumerate(value):
-            _put(sub, str(k), item, toml_of)
-    elif isinstance(value, dict):
-        if not all(isinstance(k, str) and k and "/" not in k and not k.endswith(":kind") for k in value):
-            raise TypeError("checkpoint: dict keys must be plain strings")
-        sub = group.create_group(name)
-        sub.attrs[_KIND] = "dict"
-        sub.attrs["keys"] = np.array(list(value), dtype=h5py.string_dtype()) if value else np.array([], dtype="S1")
-        for k, item in value.items():
-            _put(sub, k, item, toml_of)
-    else:
-        cls = type(value)
-        if not cls.__module__.startswith("dropsph."):
-            raise TypeError(f"checkpoint: cannot store a {cls.__module__}.{cls.__qualname__}")
-        state = value.__getstate__() if hasattr(cls, "__getstate__") and cls.__getstate__ is not object.__getstate__ \
-            else dict(vars(value))
-        sub = group.create_group(name)
-        sub.attrs[_KIND] = f"object:{_class_name(cls)}"
-        _put(sub, "state", state, toml_of)
+        arrays.append(value)
+        return ["array", len(arrays) - 1]
+    if isinstance(value, Case):
+        return ["case", toml_of(value)]
+    if isinstance(value, (list, tuple)):
+        return [type(value).__name__, [_node(item, arrays, toml_of) for item in value]]
+    if isinstance(value, dict):
+        if not all(isinstance(k, str) for k in value):
+            raise TypeError("checkpoint: dict keys must be strings")
+        return ["dict", [[k, _node(item, arrays, toml_of)] for k, item in value.items()]]
+    cls = type(value)
+    if not cls.__module__.startswith("dropsph."):
+        raise TypeError(f"checkpoint: cannot store a {cls.__module__}.{cls.__qualname__}")
+    state = value.__getstate__() if hasattr(cls, "__getstate__") and cls.__getstate__ is not object.__getstate__ \
+        else dict(vars(value))
+    return [f"object:{_class_name(cls)}", _node(state, arrays, toml_of)]
 
 
 def _class_name(cls) -> str:
@@ -118,44 +116,38 @@ def _dropsph_class(name: str):
     return cls
 
 
-def _get(group: h5py.Group, key: str, case_of):
-    """The value written by :func:`_put` under ``key``."""
-    name = "." + key
-    if name in group.attrs:
-        kind = group.attrs.get(f"{name}:kind", "")
-        raw = group.attrs[name]
-        if kind == "none":
-            return None
-        if kind == "bool":
-            return bool(raw)
-        if kind == "int":
-            return int(raw)
-        if kind == "float":
-            return float(raw)
-        if kind == "complex":
-            return complex(raw)
-        if kind == "str":
-            return str(raw)
-        if kind.startswith("np:"):
-            return np.asarray(raw).astype(np.dtype(kind[3:]))[()]
-        if kind.startswith("enum:"):
-            return _dropsph_class(kind[5:])(int(raw))
-        raise CheckpointError(f"checkpoint: unknown value kind {kind!r}")
-    item = group[name]
-    if isinstance(item, h5py.Dataset):
-        return item[()]
-    kind = str(item.attrs.get(_KIND, ""))
-    if kind == "case":
-        return case_of(str(item.attrs["toml"]))
-    if kind in ("list", "tuple"):
-        values = [_get(item, str(k), case_of) for k in range(int(item.attrs["length"]))]
-        return values if kind == "list" else tuple(values)
-    if kind == "dict":
-        keys = [k.decode() if isinstance(k, bytes) else str(k) for k in item.attrs["keys"]]
-        return {k: _get(item, k, case_of) for k in keys}
-    if kind.startswith("object:"):
-        cls = _dropsph_class(kind[7:])
-        state = _get(item, "state", case_of)
+def _value(node, arrays: h5py.Group, case_of):
+    """The value of a node written by :func:`_node` (``arrays``: the file's group of arrays)."""
+    tag, raw = node
+    if tag == "none":
+        return None
+    if tag == "bool":
+        return bool(raw)
+    if tag == "int":
+        return int(raw)
+    if tag == "float":
+        return float(raw)
+    if tag == "complex":
+        return complex(*raw)
+    if tag == "str":
+        return str(raw)
+    if tag.startswith("np:"):
+        dtype = np.dtype(tag[3:])
+        return np.asarray(complex(*raw) if dtype.kind == "c" else raw).astype(dtype)[()]
+    if tag.startswith("enum:"):
+        return _dropsph_class(tag[5:])(int(raw))
+    if tag == "array":
+        return arrays[str(int(raw))][()]
+    if tag == "case":
+        return case_of(str(raw))
+    if tag in ("list", "tuple"):
+        values = [_value(item, arrays, case_of) for item in raw]
+        return values if tag == "list" else tuple(values)
+    if tag == "dict":
+        return {str(k): _value(item, arrays, case_of) for k, item in raw}
+    if tag.startswith("object:"):
+        cls = _dropsph_class(tag[7:])
+        state = _value(raw, arrays, case_of)
         obj = cls.__new__(cls)
         if hasattr(cls, "__setstate__") and cls.__setstate__ is not getattr(object, "__setstate__", None):
             obj.__setstate__(state)
@@ -163,7 +155,22 @@ def _get(group: h5py.Group, key: str, case_of):
             for k, v in state.items():
                 object.__setattr__(obj, k, v)  # frozen dataclasses too
         return obj
-    raise CheckpointError(f"checkpoint: unknown group kind {kind!r}")
+    raise CheckpointError(f"checkpoint: unknown node kind {tag!r}")
+
+
+def write_tree(f: h5py.Group, value, toml_of) -> None:
+    """``value`` into the open HDF5 group ``f``: its JSON tree and its arrays."""
+    arrays: list = []
+    text = json.dumps(_node(value, arrays, toml_of), allow_nan=True)
+    f.create_dataset(_TREE, data=np.frombuffer(text.encode(), np.uint8))
+    group = f.create_group(_ARRAYS)
+    for k, a in enumerate(arrays):
+        group.create_dataset(str(k), data=a)
+
+
+def read_tree(f: h5py.Group, case_of):
+    """The value written by :func:`write_tree` into ``f``."""
+    return _value(json.loads(f[_TREE][()].tobytes().decode()), f[_ARRAYS], case_of)
 
 
 # --- files -----------------------------------------------------------------------------------
@@ -171,7 +178,7 @@ def fill_checkpoint(f: h5py.File, job, config_toml: str, toml_of) -> None:
     """Write ``job`` into the open HDF5 file ``f`` (``toml_of(case)`` gives a case's TOML text)."""
     f.attrs.update({"format": FORMAT, "dropsph_version": __version__, "t_s": job.t, "steps": job.steps,
                     "rows": len(job.rows), "snapshots": job.snapshots, "config_sha256": config_hash(config_toml)})
-    _put(f, "job", job, toml_of)
+    write_tree(f, job, toml_of)
 
 
 def load_checkpoint(folder: Path, expected: type, case_of) -> object:
@@ -182,7 +189,7 @@ def load_checkpoint(folder: Path, expected: type, case_of) -> object:
     try:
         with h5py.File(path, "r") as f:
             fmt = f.attrs.get("format")
-            if fmt != FORMAT or ".job" not in f:
+            if fmt != FORMAT or _TREE not in f:
                 raise CheckpointError(f"{path}: not a dropsph checkpoint of format {FORMAT}"
                                       + (f" (it is {fmt!r}: start the run again)" if fmt else ""))
             version = f.attrs.get("dropsph_version")
@@ -193,10 +200,10 @@ def load_checkpoint(folder: Path, expected: type, case_of) -> object:
             if config.exists() and config_hash(config.read_text()) != digest:
                 raise CheckpointError(f"{path}: written for another case than {config}")
             try:
-                job = _get(f, "job", case_of)
+                job = read_tree(f, case_of)
             except CheckpointError:
                 raise
-            except (KeyError, TypeError, ValueError, AttributeError, OSError, tomllib.TOMLDecodeError) as err:
+            except (KeyError, TypeError, ValueError, AttributeError, OSError, RecursionError, tomllib.TOMLDecodeError) as err:
                 raise CheckpointError(f"{path}: damaged checkpoint ({type(err).__name__})") from None
     except FileNotFoundError:
         raise CheckpointError(f"no checkpoint in {folder}") from None

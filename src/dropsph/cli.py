@@ -203,7 +203,8 @@ def _cmd_validate(args) -> int:
     return 0 if record["passed"] else 1
 
 
-def main(argv=None) -> int:
+def build_parser() -> argparse.ArgumentParser:
+    """The command line: ``dropsph`` and its subcommands, each with its handler as ``func``."""
     parser = argparse.ArgumentParser(prog="dropsph", description="Single-droplet drying with SPH.")
     parser.add_argument("--version", action="version", version=f"dropsph {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -225,7 +226,7 @@ def main(argv=None) -> int:
     p.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler address (default: a LocalCluster here)")
     p.add_argument("--workers", type=int, default=2, help="worker processes of the LocalCluster (default 2)")
     p.set_defaults(func=_cmd_sweep)
-    p = sub.add_parser("ensemble", help="the same case N times with different seeds on Dask: means and 95 % intervals")
+    p = sub.add_parser("ensemble", help="the same case N times with different seeds on Dask: means and 95 %% intervals")
     p.add_argument("case", help="built-in case name or case file (with random inputs, e.g. random.jitter_spacings)")
     p.add_argument("--members", required=True, help="number of members (2 or more); member k uses random.seed + k")
     p.add_argument("--out", help="ensemble folder (default ensembles/<case>)")
@@ -291,7 +292,11 @@ def main(argv=None) -> int:
     p.add_argument("--seed", type=int, default=0, help="--random: seed")
     p.add_argument("--out", help="JSON record of the result")
     p.set_defaults(func=commands.cmd_rve)
-    args = parser.parse_args(argv)
+    return parser
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
     try:
         return args.func(args)
     except CaseError as err:

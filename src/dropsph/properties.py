@@ -5,12 +5,20 @@ Liquid properties are evaluated once at a reference temperature (the paper's mod
 CoolProp (IAPWS-95) once and interpolated, so they are cheap on particle arrays.  The vapour
 diffusivity in air follows Marrero & Mason (1972), J. Phys. Chem. Ref. Data 1, 3:
 ``D = 1.87e-10 T^2.072 / (p / 1 atm)`` m^2 s^-1 (280-450 K).
+
+CoolProp's answers are kept in ``$DROPSPH_CACHE_DIR`` (default ``~/.cache/dropsph``; empty: not
+kept), one file per CoolProp version, so that a process whose tables were made before does not
+load CoolProp (3 s).
 """
 
 from __future__ import annotations
 
+import json
+import os
 from dataclasses import dataclass
 from functools import lru_cache
+from importlib import metadata
+from pathlib import Path
 
 import numpy as np
 from scipy.interpolate import CubicSpline
@@ -22,11 +30,73 @@ P_ATM = 101325.0  # Pa
 T_TABLE_MIN, T_TABLE_MAX = 273.16, 420.0  # K, range of the saturation tables
 
 
-def PropsSI(*args):  # noqa: N802 - CoolProp's name
-    """CoolProp's ``PropsSI``, imported when first needed (the import takes seconds)."""
-    from CoolProp.CoolProp import PropsSI as props
+CACHE_ENV = "DROPSPH_CACHE_DIR"  # where CoolProp's answers are kept (default ~/.cache/dropsph; "" for none)
 
-    return props(*args)
+
+def _cache_file() -> Path | None:
+    """The file of CoolProp's answers for the installed CoolProp version (None: not kept)."""
+    root = os.environ.get(CACHE_ENV)
+    if root is None:
+        root = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "dropsph"
+    if not str(root):
+        return None
+    try:
+        version = metadata.version("CoolProp")
+    except metadata.PackageNotFoundError:
+        return None
+    return Path(root) / f"coolprop-{version}.json"
+
+
+class _Answers:
+    """CoolProp's ``PropsSI`` answers, kept in a JSON file between processes: loading CoolProp
+    takes about 3 s (it reads every fluid), its answers for the tables here take milliseconds.
+    Floats are written by their shortest exact repr, so a kept answer is CoolProp's to the bit;
+    a missing, unreadable or unwritable file only means CoolProp is asked again."""
+
+    def __init__(self):
+        self.path, self.known, self.new = None, None, {}
+
+    def _load(self) -> None:
+        self.path, self.known = _cache_file(), {}
+        if self.path is not None:
+            try:
+                known = json.loads(self.path.read_text())
+                self.known = {k: float(v) for k, v in known.items()} if isinstance(known, dict) else {}
+            except (OSError, ValueError, TypeError, AttributeError):
+                self.known = {}
+
+    def __call__(self, *args) -> float:
+        if self.known is None:
+            self._load()
+        key = json.dumps([a if isinstance(a, str) else float(a) for a in args])
+        value = self.known.get(key)
+        if value is None:
+            from CoolProp.CoolProp import PropsSI as props
+
+            value = self.known[key] = self.new[key] = float(props(*args))
+        return value
+
+    def keep(self) -> None:
+        """Add the new answers to the file (merged with what other processes kept; atomic)."""
+        if not self.new or self.path is None:
+            self.new.clear()
+            return
+        try:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            try:
+                on_disk = json.loads(self.path.read_text())
+            except (OSError, ValueError):
+                on_disk = {}
+            merged = {**(on_disk if isinstance(on_disk, dict) else {}), **self.new}
+            tmp = self.path.with_name(f".{self.path.name}.{os.getpid()}")
+            tmp.write_text(json.dumps(merged))
+            os.replace(tmp, self.path)
+        except OSError:
+            pass
+        self.new.clear()
+
+
+PropsSI = _Answers()  # noqa: N816 - CoolProp's name; PropsSI(output, name1, value1, name2, value2, fluid)
 
 
 @dataclass(frozen=True)
@@ -56,11 +126,13 @@ class GasProperties:
 def water_liquid(T_K: float, p_Pa: float = P_ATM) -> LiquidProperties:
     """Liquid water at ``T_K`` [K] (kept below the boiling point at ``p_Pa``) from CoolProp."""
     T = min(float(T_K), PropsSI("T", "P", p_Pa, "Q", 0, "Water") - 0.01)
-    return LiquidProperties(
+    liquid = LiquidProperties(
         density=PropsSI("D", "T", T, "P", p_Pa, "Water"),
         heat_capacity=PropsSI("C", "T", T, "P", p_Pa, "Water"),
         conductivity=PropsSI("L", "T", T, "P", p_Pa, "Water"),
     )
+    PropsSI.keep()
+    return liquid
 
 
 AIR_T_MIN, AIR_T_MAX = 200.0, 600.0  # K, range of the air tables
@@ -73,6 +145,7 @@ def _air_tables(p_Pa: float):
     p_v = max(p_Pa * 0.02, 700.0)  # a low vapour partial pressure: superheated vapour c_p
     t_sat = PropsSI("T", "P", p_v, "Q", 1, "Water")
     cols.append([PropsSI("C", "T", max(t, t_sat + 0.5), "P", p_v, "Water") for t in T])
+    PropsSI.keep()
     return [CubicSpline(T, np.array(c)) for c in cols]
 
 
@@ -94,6 +167,7 @@ def _saturation_tables():
     T = np.linspace(T_TABLE_MIN, T_TABLE_MAX, 300)
     p = np.array([PropsSI("P", "T", t, "Q", 0, "Water") for t in T])
     hv = np.array([PropsSI("H", "T", t, "Q", 1, "Water") - PropsSI("H", "T", t, "Q", 0, "Water") for t in T])
+    PropsSI.keep()
     return CubicSpline(T, np.log(p)), CubicSpline(T, hv)
 
 
@@ -111,12 +185,16 @@ def latent_heat(T_K):
 
 def boiling_point(p_Pa: float = P_ATM) -> float:
     """Saturation temperature of water at ``p_Pa`` [K]."""
-    return float(PropsSI("T", "P", p_Pa, "Q", 0, "Water"))
+    T = PropsSI("T", "P", float(p_Pa), "Q", 0, "Water")
+    PropsSI.keep()
+    return T
 
 
 @lru_cache(maxsize=None)
 def water_surface_tension(T: float) -> float:
     """Surface tension of liquid water against its vapour [N/m] at ``T`` K (CoolProp, IAPWS 1994
     correlation; 0.07206 N/m at 298.15 K)."""
-    return float(PropsSI("I", "T", float(T), "Q", 0, "Water"))
+    sigma = PropsSI("I", "T", float(T), "Q", 0, "Water")
+    PropsSI.keep()
+    return sigma
 
