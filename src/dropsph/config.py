@@ -55,6 +55,7 @@ class Flow(_Section):
     shifting: float = Field(0.0, ge=0, le=10, description="particle shifting coefficient (Lind et al. 2012), 0 = off")
     position_update: Literal["trapezoid", "symplectic"] = Field("symplectic", description="moving particles' position update: symplectic = x + dt v_new, as the rigid bodies move, less the pressure force's torque on each body about the old positions (the pair force's calibrations are made with it); trapezoid = x + dt (v_old + v_new)/2, which stirs a pair-force liquid in proportion to the step (14-16 times faster at rest; docs/method.md)")
     relax: float = Field(0.05, ge=0, le=1, description="weight of the density-invariant PPE source, which closes the vacancies left by evaporated particles (0: divergence-free projection only)")
+    capillary_step: bool = Field(False, description="pair force: also limit the step by its capillary waves, Brackbill et al.'s 0.25 sqrt(rho h^3 / (2 pi sigma)) at its relaxed-slab surface tension (the continuum model always has this limit); with it a pair-force droplet comes to rest instead of keeping a step-dependent agitation (docs/method.md); off by default until the pair force's calibrations are re-made with it")
 
 
 class Drying(_Section):

@@ -50,12 +50,9 @@ from .physics.shifting import shifting_displacement
 from .threads import serial_blas
 
 
-#: Steps [s] below which the density-invariant source's weight falls in proportion to the step: its
-#: correction velocity is ``relax * (density error) * l0 / dt``, and with a fixed weight a tiny step
-#: (the remainder of a step cut at an output time, 1e-13 s) threw a 2-D droplet at rest apart (rms
-#: speed 492 m/s).  Below the steps of the built-in cases (0.7-5 ms), whose runs it leaves unchanged;
-#: a run with shorter steps (a strong pair force) relaxes its density error at the rate
-#: ``relax / RELAX_MIN_STEP``.
+#: Steps [s] below which the density-invariant source's weight falls in proportion to the step (its
+#: velocity ``relax * (density error) * l0 / dt``: with a fixed weight a step of 1e-13 s, cut at an
+#: output time, threw a 2-D droplet at rest apart at 492 m/s); below the built-in cases' steps.
 RELAX_MIN_STEP = 2.5e-4
 
 
@@ -78,7 +75,8 @@ class FlowModels:
     corrector (None: no drying); ``surface_tension`` N/m of the liquid's free surface as a
     balanced continuum surface force (:mod:`dropsph.physics.capillarity`; 0: none; with solids
     only in 2-D, on a fixed flat wall or rigid discs, with a ``wetting``:
-    :class:`~dropsph.physics.wetting.Wetting`, their contact angle)."""
+    :class:`~dropsph.physics.wetting.Wetting`, their contact angle); ``pair_tension`` N/m: the
+    pair force's σ, for the capillary step limit only (0: none)."""
 
     density: float = 998.0
     viscosity: float = 1e-3
@@ -95,6 +93,7 @@ class FlowModels:
     evaporation: object = None
     surface_tension: float = 0.0
     wetting: object = None
+    pair_tension: float = 0.0
     solver: PressureSolver = field(default_factory=PressureSolver)
 
     def __post_init__(self):
@@ -108,8 +107,9 @@ class FlowModels:
             raise ValueError(f"FlowModels.position_update: must be 'trapezoid' or 'symplectic', got {self.position_update!r}")
         if not 2.0 <= self.cutoff_spacings <= 5.0:
             raise ValueError(f"FlowModels.cutoff_spacings: must be 2-5, got {self.cutoff_spacings}")
-        if not (self.surface_tension >= 0 and np.isfinite(self.surface_tension)):
-            raise ValueError(f"FlowModels.surface_tension: must be a finite value >= 0 N/m, got {self.surface_tension}")
+        for name, value in (("surface_tension", self.surface_tension), ("pair_tension", self.pair_tension)):
+            if not (value >= 0 and np.isfinite(value)):
+                raise ValueError(f"FlowModels.{name}: must be a finite value >= 0 N/m, got {value}")
         if not (0 <= self.relax <= 1 and self.shifting >= 0 and self.tol > 0):
             raise ValueError("FlowModels: relax must be 0-1, shifting >= 0 and tol > 0")
 
@@ -376,8 +376,8 @@ class FlowSolver:
     def stable_dt(self, cfl: float = 0.25, visc: float = 0.125, force: float = 0.25) -> float:
         """Time-step limits [s]: CFL ``cfl h / |v|max``, viscous ``visc h^2 / nu``, force
         ``force sqrt(h / |a|max)`` (Monaghan 1992), with the accelerations of the current state, and
-        with a surface tension the capillary limit ``0.25 sqrt(rho h^3 / (2 pi sigma))`` (Brackbill et al. 1992),
-        and the drying law's mass-change limit where it has one (``max_dt``)."""
+        with a surface tension (or ``pair_tension``) the capillary limit ``0.25 sqrt(rho h^3 / (2 pi sigma))``
+        (Brackbill et al. 1992), and the drying law's mass-change limit where it has one (``max_dt``)."""
         p, m = self.p, self.models
         dt = np.inf
         vmax = float(np.max(np.linalg.norm(p.v, axis=1))) if p.n else 0.0
@@ -386,7 +386,7 @@ class FlowSolver:
         nu = m.viscosity / m.density
         if nu > 0:
             dt = min(dt, visc * self.h * self.h / nu)
-        dt = min(dt, capillary_time_step(m.density, self.h, m.surface_tension))
+        dt = min(dt, capillary_time_step(m.density, self.h, max(m.surface_tension, m.pair_tension)))
         active = self.active()
         if np.any(active):
             a = self.accelerations(self.pairs_at(p.x, active))

@@ -199,6 +199,8 @@ def build_suspension(case: Case) -> FlowSolver:
         surface_tension=surface_tension(case) if continuum(case) else 0.0,
         contact_angle_deg=case.solids.contact_angle_deg)
     solver.models.position_update = f.position_update
+    if f.capillary_step and not continuum(case):
+        solver.models.pair_tension = surface_tension(case)
     if transfer:
         solver.models.evaporation = transfer_evaporation(case)
         solver.p.T = np.full(solver.p.n, float(case.initial.temperature_K))
