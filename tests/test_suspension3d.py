@@ -162,11 +162,13 @@ def test_the_coupled_3d_solver_conserves_momentum():
 
 @pytest.mark.validation
 def test_a_3d_liquid_sphere_at_rest_keeps_its_volume_over_1e4_steps():
-    """The suspension liquid (pair force, exact projection with the density-invariant source) as
-    a sphere of 6 spacings, no solids, no drying: its envelope volume within 1 % after 1e4 steps."""
+    """The suspension liquid (pair force, exact projection with the density-invariant source, the
+    symplectic position update) as a sphere of 6 spacings, no solids, no drying: its envelope
+    volume within 1 % after 1e4 steps."""
     from dropsph.scenarios.suspension import suspension_droplet
 
     s = suspension_droplet(6, L0, 2, 4, relax=0.05, layers_per_s=0.0, dim=3, solids=False)
+    s.models.position_update = "symplectic"  # the suspension cases' default
     v0 = pore_structure(s.p.x, s.p.phase, L0).envelope_volume
     for k in range(10_000):
         s.step(min(5e-3, s.stable_dt()))
