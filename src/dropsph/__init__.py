@@ -8,19 +8,31 @@ The public API: build :class:`Particles` from numpy arrays, choose :class:`Model
 :class:`CaseError` naming the key).
 """
 
-from . import lattice
-from .config import Case, CaseError
-from .fixed_particles import Models, Simulation
-from .neighbours import Boundaries
-from .particles import Particles, Phase
-from .physics.transfer import GasState, TransferLaw
-from .physics.vapour_pressure import IAPWS, Antoine, Raoult
-from .properties import water_liquid
-from .reference1d import Reference1D, quasi_steady
-from .runner import resume_case, run, run_case
-from .scenarios import load_case
+import importlib
+
 from .version import __version__
 
-__all__ = ["Antoine", "Boundaries", "Case", "CaseError", "GasState", "IAPWS", "Models", "Particles", "Phase", "Raoult",
-           "Reference1D", "Simulation", "TransferLaw", "lattice", "load_case", "quasi_steady", "resume_case", "run",
-           "run_case", "water_liquid", "__version__"]
+#: The public names and the modules that define them, imported when first used (PEP 562), so
+#: that ``import dropsph.cli`` does not load the numerical modules a command may not need.
+_EXPORTS = {"Antoine": "physics.vapour_pressure", "Boundaries": "neighbours", "Case": "config", "CaseError": "config",
+            "GasState": "physics.transfer", "IAPWS": "physics.vapour_pressure", "Models": "fixed_particles",
+            "Particles": "particles", "Phase": "particles", "Raoult": "physics.vapour_pressure",
+            "Reference1D": "reference1d", "Simulation": "fixed_particles", "TransferLaw": "physics.transfer",
+            "lattice": None, "load_case": "scenarios", "quasi_steady": "reference1d", "resume_case": "runner",
+            "run": "runner", "run_case": "runner", "water_liquid": "properties"}
+
+__all__ = sorted([*_EXPORTS, "__version__"], key=str.lower)
+
+
+def __getattr__(name: str):
+    if name not in _EXPORTS:
+        raise AttributeError(f"module 'dropsph' has no attribute {name!r}")
+    module = _EXPORTS[name]
+    value = (importlib.import_module(f".{name}", __name__) if module is None
+             else getattr(importlib.import_module(f".{module}", __name__), name))
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted({*globals(), *_EXPORTS})

@@ -8,12 +8,12 @@ import sys
 import tomllib
 from pathlib import Path
 
-from . import cases, commands
-from .commands import floats, within
+from . import cases
 from .config import CaseError, apply_override, overrides_of, resolve
-from .loop import Interrupted, NumericalFailure
-from .scenarios import read_case_file, scenario_of, validate
 from .version import __version__
+
+# the numerical modules are imported by the commands that need them: ``dropsph --help`` and
+# ``dropsph cases`` start without them
 
 
 EXIT_INTERRUPTED = 4  # stopped by SIGTERM or SIGINT with a checkpoint: --resume continues
@@ -35,6 +35,7 @@ def _cmd_cases(args) -> int:
 
 def _cmd_run(args) -> int:
     from .runner import resume_case, run_case
+    from .scenarios import read_case_file, scenario_of, validate
 
     progress = not args.quiet and sys.stderr.isatty()
     if args.resume:
@@ -83,6 +84,7 @@ def _count(name: str, text: str) -> int:
 
 
 def _cmd_ensemble(args) -> int:
+    from .scenarios import scenario_of, validate
     from .ensemble import run_ensemble
 
     members = _count("--members", args.members)
@@ -186,6 +188,8 @@ def _cmd_validate(args) -> int:
         return 0 if record["passed"] else 1
     if args.which != "fig1":
         raise CaseError(f"unknown validation '{args.which}' (available: fig1, suspension, suspension3d, capillarity, regime, transfer)")
+    from .commands import floats, within
+
     res = [within("--resolutions", r, 3.0 - 1e-12, 80.0, "particles per radius")
            for r in floats(args.resolutions, "--resolutions")] or None
     args.out = args.out or "results/validate-fig1"
@@ -201,6 +205,16 @@ def _cmd_validate(args) -> int:
     print(f"figure: {record['figure']}")
     print(f"record: {Path(args.out) / 'validation.json'}")
     return 0 if record["passed"] else 1
+
+
+def _command(name: str):
+    """The handler ``name`` of :mod:`dropsph.commands`, imported when it runs."""
+    def run(args) -> int:
+        from . import commands
+
+        return getattr(commands, name)(args)
+
+    return run
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -253,10 +267,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("runs", nargs="+", help="run folders (with --out: suspension runs, one row each)")
     p.add_argument("--out", help="figure file of the side-by-side rows (the drying curves go beside it); "
                                  "without it each run's own figures are drawn again in its folder")
-    p.set_defaults(func=commands.cmd_figure)
+    p.set_defaults(func=_command("cmd_figure"))
     p = sub.add_parser("compare", help="morphology numbers of runs side by side")
     p.add_argument("runs", nargs="+", help="run folders")
-    p.set_defaults(func=commands.cmd_compare)
+    p.set_defaults(func=_command("cmd_compare"))
     p = sub.add_parser("calibrate", help="surface tension and contact angle of the pair force (eq 22)")
     p.add_argument("--s", type=float, default=1.0, help="pair strength s, m/s^2 (default 1)")
     p.add_argument("--spacing", type=float, default=0.25e-3, help="particle spacing, m")
@@ -270,13 +284,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--start-angle", type=float, default=90.0,
                    help="with --contact-angle: the drop starts as the cap of this angle, deg (default 90: the half disc)")
     p.add_argument("--viscosity", type=float, default=1e-3, help="with --contact-angle: the liquid's viscosity, Pa s")
-    p.set_defaults(func=commands.cmd_calibrate)
+    p.set_defaults(func=_command("cmd_calibrate"))
     p = sub.add_parser("movie", help="render a run's snapshots to MP4 (GIF where no encoder is present)")
     p.add_argument("run", help="run folder")
     p.add_argument("--field", default="phase", help="colour by phase (default) or a snapshot field, e.g. T, vapour_pressure")
     p.add_argument("--out", help="movie file (default RUN/movie.mp4; .gif without ffmpeg)")
     p.add_argument("--fps", type=int, default=8, help="frames per second")
-    p.set_defaults(func=commands.cmd_movie)
+    p.set_defaults(func=_command("cmd_movie"))
     p = sub.add_parser("rve", help="porosity, effective vapour diffusivity and tortuosity of a structure")
     p.add_argument("--array", type=float, metavar="PHI", help="square (cubic) array of discs (spheres) at solid fraction PHI")
     p.add_argument("--random", type=float, metavar="PHI", help="random packing of equal discs (spheres) at solid fraction PHI")
@@ -291,7 +305,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--samples", type=int, default=1, help="--random: number of realisations (mean and spread)")
     p.add_argument("--seed", type=int, default=0, help="--random: seed")
     p.add_argument("--out", help="JSON record of the result")
-    p.set_defaults(func=commands.cmd_rve)
+    p.set_defaults(func=_command("cmd_rve"))
     return parser
 
 
@@ -302,15 +316,18 @@ def main(argv=None) -> int:
     except CaseError as err:
         print(f"dropsph: error: {err}", file=sys.stderr)
         return 2
-    except NumericalFailure as err:
-        where = getattr(err, "folder", None)
-        print(f"dropsph: {err}; last good state: {where / 'checkpoint.h5' if where else 'not written'}", file=sys.stderr)
-        return 3
-    except Interrupted as err:
-        folder = getattr(err, "folder", None)
-        how = f"; continue with: dropsph run --resume {folder}" if folder else ""
-        print(f"dropsph: {err}{how}", file=sys.stderr)
-        return EXIT_INTERRUPTED
+    except Exception as err:
+        loop = sys.modules.get("dropsph.loop")  # a run's failure or stop comes from its time loop
+        if loop is not None and isinstance(err, loop.NumericalFailure):
+            where = getattr(err, "folder", None)
+            print(f"dropsph: {err}; last good state: {where / 'checkpoint.h5' if where else 'not written'}", file=sys.stderr)
+            return 3
+        if loop is not None and isinstance(err, loop.Interrupted):
+            folder = getattr(err, "folder", None)
+            how = f"; continue with: dropsph run --resume {folder}" if folder else ""
+            print(f"dropsph: {err}{how}", file=sys.stderr)
+            return EXIT_INTERRUPTED
+        raise
 
 
 if __name__ == "__main__":
