@@ -175,3 +175,16 @@ def test_every_help_text_prints(capsys, command):
     assert out.startswith("usage: dropsph")
     if not command:  # the overview names every subcommand
         assert all(name in out for name in _subcommands())
+
+
+def test_help_and_cases_start_without_the_numerical_modules():
+    """``dropsph --help`` and ``dropsph cases`` load neither numba, scipy nor CoolProp (they cost
+    about a second to import; the commands that compute import them)."""
+    import subprocess
+    import sys
+
+    code = ("import contextlib, io, sys\nfrom dropsph.cli import main\n"
+            "with contextlib.redirect_stdout(io.StringIO()):\n    main(['cases'])\n"
+            "print(sorted(m for m in ('numba', 'scipy', 'CoolProp', 'h5py', 'matplotlib') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]"
