@@ -55,8 +55,6 @@ def _scalar(value):
     if value is None:
         return ["none", None]
     if isinstance(value, enum.Enum):
-        if not type(value).__module__.startswith("dropsph."):
-            raise TypeError(f"checkpoint: cannot store a {type(value).__module__}.{type(value).__qualname__}")
         return [f"enum:{_class_name(type(value))}", int(value.value)]
     if isinstance(value, (bool, np.bool_)):
         return ["bool", bool(value)]
@@ -91,14 +89,16 @@ def _node(value, arrays: list, toml_of):
             raise TypeError("checkpoint: dict keys must be strings")
         return ["dict", [[k, _node(item, arrays, toml_of)] for k, item in value.items()]]
     cls = type(value)
-    if not cls.__module__.startswith("dropsph."):
-        raise TypeError(f"checkpoint: cannot store a {cls.__module__}.{cls.__qualname__}")
+    tag = f"object:{_class_name(cls)}"  # refuses a class outside dropsph
     state = value.__getstate__() if hasattr(cls, "__getstate__") and cls.__getstate__ is not object.__getstate__ \
         else dict(vars(value))
-    return [f"object:{_class_name(cls)}", _node(state, arrays, toml_of)]
+    return [tag, _node(state, arrays, toml_of)]
 
 
 def _class_name(cls) -> str:
+    """``module:qualname`` of a class defined in dropsph; TypeError for any other (reading would refuse it)."""
+    if not cls.__module__.startswith("dropsph."):
+        raise TypeError(f"checkpoint: cannot store a {cls.__module__}.{cls.__qualname__}")
     return f"{cls.__module__}:{cls.__qualname__}"
 
 

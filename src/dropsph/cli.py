@@ -10,6 +10,7 @@ from pathlib import Path
 
 from . import cases
 from .config import CaseError, apply_override, overrides_of, resolve
+from .failures import Interrupted, NumericalFailure
 from .version import __version__
 
 # the numerical modules are imported by the commands that need them: ``dropsph --help`` and
@@ -316,18 +317,15 @@ def main(argv=None) -> int:
     except CaseError as err:
         print(f"dropsph: error: {err}", file=sys.stderr)
         return 2
-    except Exception as err:
-        loop = sys.modules.get("dropsph.loop")  # a run's failure or stop comes from its time loop
-        if loop is not None and isinstance(err, loop.NumericalFailure):
-            where = getattr(err, "folder", None)
-            print(f"dropsph: {err}; last good state: {where / 'checkpoint.h5' if where else 'not written'}", file=sys.stderr)
-            return 3
-        if loop is not None and isinstance(err, loop.Interrupted):
-            folder = getattr(err, "folder", None)
-            how = f"; continue with: dropsph run --resume {folder}" if folder else ""
-            print(f"dropsph: {err}{how}", file=sys.stderr)
-            return EXIT_INTERRUPTED
-        raise
+    except NumericalFailure as err:
+        where = getattr(err, "folder", None)
+        print(f"dropsph: {err}; last good state: {where / 'checkpoint.h5' if where else 'not written'}", file=sys.stderr)
+        return 3
+    except Interrupted as err:
+        folder = getattr(err, "folder", None)
+        how = f"; continue with: dropsph run --resume {folder}" if folder else ""
+        print(f"dropsph: {err}{how}", file=sys.stderr)
+        return EXIT_INTERRUPTED
 
 
 if __name__ == "__main__":

@@ -36,13 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-
-class NumericalFailure(RuntimeError):
-    """A run stopped by a numerical failure; the message names the step, the time and the particles."""
-
-
-class Interrupted(RuntimeError):
-    """A run stopped by SIGTERM or SIGINT after a completed step, with a checkpoint of that step."""
+from .failures import Interrupted, NumericalFailure  # noqa: F401 - raised here, named by the runner and the CLI
 
 
 class _Signals:

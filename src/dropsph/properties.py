@@ -16,7 +16,7 @@ from __future__ import annotations
 import json
 import os
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import lru_cache, wraps
 from importlib import metadata
 from pathlib import Path
 
@@ -99,6 +99,18 @@ class _Answers:
 PropsSI = _Answers()  # noqa: N816 - CoolProp's name; PropsSI(output, name1, value1, name2, value2, fluid)
 
 
+def _kept(function):
+    """``function``, keeping the answers CoolProp gave it (:meth:`_Answers.keep`) when it returns."""
+    @wraps(function)
+    def kept(*args, **kwargs):
+        try:
+            return function(*args, **kwargs)
+        finally:
+            PropsSI.keep()
+
+    return kept
+
+
 @dataclass(frozen=True)
 class LiquidProperties:
     """Constant liquid properties: density kg/m^3, heat capacity J/(kg K), conductivity W/(m K), molar mass kg/mol."""
@@ -123,29 +135,28 @@ class GasProperties:
 
 
 @lru_cache(maxsize=256)
+@_kept
 def water_liquid(T_K: float, p_Pa: float = P_ATM) -> LiquidProperties:
     """Liquid water at ``T_K`` [K] (kept below the boiling point at ``p_Pa``) from CoolProp."""
     T = min(float(T_K), PropsSI("T", "P", p_Pa, "Q", 0, "Water") - 0.01)
-    liquid = LiquidProperties(
+    return LiquidProperties(
         density=PropsSI("D", "T", T, "P", p_Pa, "Water"),
         heat_capacity=PropsSI("C", "T", T, "P", p_Pa, "Water"),
         conductivity=PropsSI("L", "T", T, "P", p_Pa, "Water"),
     )
-    PropsSI.keep()
-    return liquid
 
 
 AIR_T_MIN, AIR_T_MAX = 200.0, 600.0  # K, range of the air tables
 
 
 @lru_cache(maxsize=16)
+@_kept
 def _air_tables(p_Pa: float):
     T = np.linspace(AIR_T_MIN, AIR_T_MAX, 161)
     cols = [[PropsSI(k, "T", t, "P", p_Pa, "Air") for t in T] for k in ("D", "C", "L", "V")]
     p_v = max(p_Pa * 0.02, 700.0)  # a low vapour partial pressure: superheated vapour c_p
     t_sat = PropsSI("T", "P", p_v, "Q", 1, "Water")
     cols.append([PropsSI("C", "T", max(t, t_sat + 0.5), "P", p_v, "Water") for t in T])
-    PropsSI.keep()
     return [CubicSpline(T, np.array(c)) for c in cols]
 
 
@@ -163,11 +174,11 @@ def vapour_diffusivity(T_K, p_Pa=P_ATM):
 
 
 @lru_cache(maxsize=1)
+@_kept
 def _saturation_tables():
     T = np.linspace(T_TABLE_MIN, T_TABLE_MAX, 300)
     p = np.array([PropsSI("P", "T", t, "Q", 0, "Water") for t in T])
     hv = np.array([PropsSI("H", "T", t, "Q", 1, "Water") - PropsSI("H", "T", t, "Q", 0, "Water") for t in T])
-    PropsSI.keep()
     return CubicSpline(T, np.log(p)), CubicSpline(T, hv)
 
 
@@ -183,18 +194,16 @@ def latent_heat(T_K):
     return _saturation_tables()[1](T)
 
 
+@_kept
 def boiling_point(p_Pa: float = P_ATM) -> float:
     """Saturation temperature of water at ``p_Pa`` [K]."""
-    T = PropsSI("T", "P", float(p_Pa), "Q", 0, "Water")
-    PropsSI.keep()
-    return T
+    return PropsSI("T", "P", float(p_Pa), "Q", 0, "Water")
 
 
 @lru_cache(maxsize=None)
+@_kept
 def water_surface_tension(T: float) -> float:
     """Surface tension of liquid water against its vapour [N/m] at ``T`` K (CoolProp, IAPWS 1994
     correlation; 0.07206 N/m at 298.15 K)."""
-    sigma = PropsSI("I", "T", float(T), "Q", 0, "Water")
-    PropsSI.keep()
-    return sigma
+    return PropsSI("I", "T", float(T), "Q", 0, "Water")
 
