@@ -157,6 +157,8 @@ def _setup(kind: str, place: Path, finished: Path):
         "droplet dim": (("run", "fig1-d2law", "--quiet", "--set", "geometry.dim=3", "--out", "r"), "geometry.dim"),
         "position update unknown": (("run", "suspension-large-strong", "--quiet", "--set", "flow.position_update='leapfrog'",
                                      "--out", "r"), "flow.position_update"),
+        "capillary step not a switch": (("run", "suspension-large-strong", "--quiet", "--set", "flow.capillary_step='often'",
+                                         "--out", "r"), "flow.capillary_step"),
         "3-D packing does not fit": (("run", "suspension3d-small-weak", "--quiet", "--set", "random.solid_placement=random",
                                       "--set", "geometry.solid_pitch_spacings=2", "--out", "r"), "random.solid_placement"),
         "contact angle 180": (("run", "sessile-drop", "--quiet", "--set", "solids.contact_angle_deg=180", "--out", "r"),
@@ -186,7 +188,7 @@ KINDS = ["t_end inf", "t_end huge", "interval 1e-12", "interval 1e-9", "interval
          "validate members 0", "validate members x", "validate regime members 1", "validate fig1 members",
          "validate suspension bad key", "validate regime bad value", "ensemble members 0", "ensemble seed not whole",
          "ensemble no randomness", "sweep out is a file", "sweep out parent is a file", "sweep out NUL", "transfer acceleration 0.5", "transfer acceleration nan",
-         "transfer solid conductivity -1", "drying mode unknown", "scaled case given a gas", "suspension dim 4", "droplet dim", "position update unknown", "3-D packing does not fit",
+         "transfer solid conductivity -1", "drying mode unknown", "scaled case given a gas", "suspension dim 4", "droplet dim", "position update unknown", "capillary step not a switch", "3-D packing does not fit",
          "surface tension negative", "surface tension nan", "surface tension on a droplet", "contact angle 180",
          "contact angle negative", "contact angle without a solid", "contact angle beyond the pair force",
          "suspension sigma and strength", "suspension angle and factor"]
