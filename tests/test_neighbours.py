@@ -130,3 +130,23 @@ def test_verlet_list_searches_again_when_a_particle_moved_half_the_skin(rng):
     assert verlet.rebuilds == 3
     with pytest.raises(ValueError, match="skin"):
         VerletList(0.05, skin=0.0)
+
+
+@pytest.mark.parametrize("boundaries", [Boundaries(), Boundaries(mirror=((0, 0.0),)), Boundaries(periodic=((1, 0.0, 1.0),))])
+def test_connected_groups_are_scipys_components_with_their_numbering(boundaries, rng):
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    from dropsph.neighbours import connected_groups
+
+    # clusters of points far enough apart to make several groups, some points absent
+    x = np.vstack([rng.uniform(0, 0.25, (60, 2)) + c for c in ([0.05, 0.05], [0.6, 0.1], [0.1, 0.6], [0.62, 0.62])])
+    x = x[rng.permutation(len(x))]
+    pairs = build_pairs(x, 0.03, boundaries)
+    for present in (np.ones(len(x), bool), rng.uniform(size=len(x)) < 0.7):
+        keep = present[pairs.i] & present[pairs.j]
+        graph = coo_matrix((np.ones(int(keep.sum())), (pairs.i[keep], pairs.j[keep])), shape=(pairs.n, pairs.n)).tocsr()
+        count, labels = connected_components(graph, directed=False)
+        got_count, got = connected_groups(pairs, present)
+        assert got_count == count and count > 4
+        assert np.array_equal(got, labels)

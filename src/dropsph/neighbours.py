@@ -17,8 +17,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from numba import njit, prange
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
 
 from .kernels import _dwdr, _w
 
@@ -320,12 +318,50 @@ def within_reach(pairs: PairList, mask: np.ndarray) -> np.ndarray:
     return mask | (np.bincount(pairs.i, weights=mask[pairs.j].astype(float), minlength=pairs.n) > 0)
 
 
+@njit(cache=True)
+def _root(parent, a):
+    while parent[a] != a:
+        parent[a] = parent[parent[a]]  # path halving
+        a = parent[a]
+    return a
+
+
+@njit(cache=True)
+def _group_labels(indptr, j, present, labels):
+    """Union-find over the pairs with both ends ``present``; ``labels`` numbered in the order of
+    each group's smallest index (as scipy.sparse.csgraph.connected_components numbers them).
+    Returns the number of groups."""
+    n = indptr.size - 1
+    parent = np.arange(n)
+    for i in range(n):
+        if not present[i]:
+            continue
+        for k in range(indptr[i], indptr[i + 1]):
+            c = j[k]
+            if present[c]:
+                a, b = _root(parent, i), _root(parent, c)
+                if a != b:
+                    if a < b:
+                        parent[b] = a
+                    else:
+                        parent[a] = b
+    count = 0
+    for i in range(n):
+        r = _root(parent, i)
+        if r == i:
+            labels[i] = count
+            count += 1
+        else:
+            labels[i] = labels[r]  # the root is the group's smallest index, labelled before i
+    return count
+
+
 def connected_groups(pairs: PairList, present: np.ndarray) -> tuple[int, np.ndarray]:
     """The connected groups of the ``present`` (N,) particles: two are in one group when a chain of
     neighbour pairs (within the kernel support, mirror and periodic images included) joins them.
-    Returns the number of groups and each particle's label (N,); a particle that is not present
-    is a group of its own (scipy.sparse.csgraph)."""
-    n = pairs.n
-    keep = present[pairs.i] & present[pairs.j]
-    graph = coo_matrix((np.ones(int(keep.sum())), (pairs.i[keep], pairs.j[keep])), shape=(n, n)).tocsr()
-    return connected_components(graph, directed=False)
+    Returns the number of groups and each particle's label (N,), numbered in the order of each
+    group's smallest index; a particle that is not present is a group of its own (the labels of
+    scipy.sparse.csgraph.connected_components, tests, by union-find over the pairs)."""
+    labels = np.empty(pairs.n, np.int32)
+    count = _group_labels(pairs.indptr, pairs.j, np.ascontiguousarray(present, np.bool_), labels)
+    return int(count), labels

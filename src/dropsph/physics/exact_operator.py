@@ -1,9 +1,8 @@
 """The exact PPE operator ``A = V D G``: the product of the SPH divergence and eq 19's gradient
 (the exact projection of Cummins & Rudman 1999, paper eq 19), as sparse matrices
 (:func:`exact_projection_matrix`), assembled in one pass over the pairs
-(:func:`exact_projection_operator`), or applied without its matrix (:class:`ExactOperator`, the
-pressure solve's matrix-free path,
-:meth:`~dropsph.physics.projection.PressureSolver.solve_operator`).  In 3-D the matrix has about
+(:func:`exact_projection_operator`), or applied without its matrix
+(:class:`~dropsph.physics.matrix_free.ExactOperator`, re-exported here).  In 3-D the matrix has about
 430 non-zeros per row and assembling it costs as much as 65-110 products with it.  Units as in
 :mod:`dropsph.physics.projection`.
 """
@@ -16,6 +15,7 @@ import scipy.sparse as sp
 from numba import njit, prange
 
 from ..neighbours import PairList
+from .matrix_free import ExactOperator  # noqa: F401  (the matrix-free product, re-exported)
 
 
 def divergence_matrix(vol, pairs: PairList) -> sp.csr_matrix:
@@ -174,86 +174,6 @@ def _gather_rows(starts, counts, row_ptr, cols_in, vals_in, cols_out, vals_out):
 #: Room per row for the one-pass assembly, in units of the row's pairs plus one (the rows of the
 #: exact PPE have 3.0-3.9 times that in 2-D); rows beyond it are counted first.
 ROW_ROOM = {2: 4.5, 3: 6.0}
-
-
-@njit(cache=True, parallel=True)
-def _exact_apply(q, vol, m, irho2, indptr, j, sign, mirrored, grad, g, out):
-    """``out = V D (G q)`` for 2-D or 3-D pairs; ``g`` (N, dim) the work array of ``G q``.
-    Scalar accumulators, and mirror signs only where a pair list has mirror ghosts (the pass is
-    bound by reading the pair arrays)."""
-    n = indptr.size - 1
-    three = grad.shape[1] == 3
-    for l in prange(n):  # G q: eq 19's gradient (-grad q / rho), as pressure_acceleration
-        ql = q[l] * irho2[l]
-        s0 = 0.0
-        s1 = 0.0
-        s2 = 0.0
-        for k in range(indptr[l], indptr[l + 1]):
-            jj = j[k]
-            c = -m[jj] * (ql + q[jj] * irho2[jj])
-            s0 += c * grad[k, 0]
-            s1 += c * grad[k, 1]
-            if three:
-                s2 += c * grad[k, 2]
-        g[l, 0] = s0
-        g[l, 1] = s1
-        if three:
-            g[l, 2] = s2
-    for i in prange(n):  # V D (G q): the divergence, as divergence()
-        g0 = g[i, 0]
-        g1 = g[i, 1]
-        g2 = g[i, 2] if three else 0.0
-        acc = 0.0
-        for k in range(indptr[i], indptr[i + 1]):
-            l = j[k]
-            if mirrored:
-                t = (g[l, 0] * sign[k, 0] - g0) * grad[k, 0] + (g[l, 1] * sign[k, 1] - g1) * grad[k, 1]
-                if three:
-                    t += (g[l, 2] * sign[k, 2] - g2) * grad[k, 2]
-            else:
-                t = (g[l, 0] - g0) * grad[k, 0] + (g[l, 1] - g1) * grad[k, 1]
-                if three:
-                    t += (g[l, 2] - g2) * grad[k, 2]
-            acc += vol[l] * t
-        out[i] = vol[i] * acc
-
-
-class ExactOperator:
-    """The symmetric exact PPE ``A = V D G`` of :func:`exact_projection_matrix` as a product
-    ``A q`` of two passes over the pairs (eq 19's gradient, then the divergence) instead of its
-    matrix: free-surface rows are the identity and their columns drop out (``q = 0`` there).
-    Equal to the assembled matrix's product to round-off (tests)."""
-
-    def __init__(self, vol, m, rho, pairs: PairList, free: np.ndarray):
-        self.vol, self.m = np.asarray(vol, float), np.asarray(m, float)
-        self.irho2 = 1.0 / np.asarray(rho, float) ** 2
-        self.pairs, self.free = pairs, np.asarray(free, bool)
-        self.grad = np.ascontiguousarray(pairs.gradients())
-        self.sign = np.ascontiguousarray(pairs.sign, float)
-        self.mirrored = bool(np.any(self.sign != 1.0))
-        self.shape = (pairs.n, pairs.n)
-        self._g = np.empty((pairs.n, pairs.dim))
-
-    def matvec(self, x) -> np.ndarray:
-        x = np.asarray(x, float).reshape(-1)
-        q = np.where(self.free, 0.0, x)
-        out = np.empty(self.shape[0])
-        _exact_apply(q, self.vol, self.m, self.irho2, self.pairs.indptr, self.pairs.j, self.sign, self.mirrored, self.grad,
-                     self._g, out)
-        return np.where(self.free, x, out)
-
-    def diagonal(self) -> np.ndarray:
-        """``A_ii`` from each particle's own pairs, ``V_i/rho_i^2 (m_i sum_j V_j |g_ij|^2 +
-        (sum_j V_j g_ij) . (sum_j m_j g_ij))`` with ``g_ij = grad_i W_ij`` (exact without mirror
-        ghosts; a preconditioner in any case); 1 on free-surface rows."""
-        pairs, g = self.pairs, self.grad
-        i = pairs.i
-        vj, mj = self.vol[pairs.j], self.m[pairs.j]
-        s1 = np.bincount(i, weights=vj * np.einsum("ka,ka->k", g, g), minlength=pairs.n)
-        gv = np.stack([np.bincount(i, weights=vj * g[:, a], minlength=pairs.n) for a in range(pairs.dim)], axis=1)
-        gm = np.stack([np.bincount(i, weights=mj * g[:, a], minlength=pairs.n) for a in range(pairs.dim)], axis=1)
-        d = self.vol * self.irho2 * (self.m * s1 + np.einsum("na,na->n", gv, gm))
-        return np.where(self.free, 1.0, d)
 
 
 def _index_type(size: int):

@@ -14,12 +14,124 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 
 def _cross(a, b):
     if a.shape[-1] == 2:
         return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
     return np.cross(a, b)
+
+
+@njit(cache=True)
+def _pairwise(a, s, n):
+    """``a[s:s + n].sum()`` added in numpy's order (its pairwise summation: eight partial sums in
+    blocks of up to 128), so that the compiled body sums equal numpy's to the bit."""
+    if n < 8:
+        res = 0.0
+        for i in range(s, s + n):
+            res += a[i]
+        return res
+    if n <= 128:
+        r0, r1, r2, r3 = a[s], a[s + 1], a[s + 2], a[s + 3]
+        r4, r5, r6, r7 = a[s + 4], a[s + 5], a[s + 6], a[s + 7]
+        i = 8
+        while i < n - n % 8:
+            r0 += a[s + i]
+            r1 += a[s + i + 1]
+            r2 += a[s + i + 2]
+            r3 += a[s + i + 3]
+            r4 += a[s + i + 4]
+            r5 += a[s + i + 5]
+            r6 += a[s + i + 6]
+            r7 += a[s + i + 7]
+            i += 8
+        res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+        while i < n:
+            res += a[s + i]
+            i += 1
+        return res
+    n2 = n // 2
+    n2 -= n2 % 8
+    return _pairwise(a, s, n2) + _pairwise(a, s + n2, n - n2)
+
+
+@njit(cache=True)
+def _moments(order, bounds, x, v, m, X, V, L, inertia, rel):
+    """Per body ``b`` (particles ``order[bounds[b]:bounds[b + 1]]``): centre of mass ``X``,
+    velocity ``V``, angular momentum ``L`` and inertia about ``X`` (2-D: ``L[b, 0]`` and
+    ``inertia[b, 0, 0]``, scalars), and each particle's offset ``rel`` from its centre, summed in
+    the order of the numpy expressions they replace (the same numbers)."""
+    dim = x.shape[1]
+    nb = bounds.size - 1
+    buf = np.empty(order.size)
+    buf2 = np.empty(order.size)
+    for b in range(nb):
+        s, e = bounds[b], bounds[b + 1]
+        k = e - s
+        for q in range(k):
+            buf[s + q] = m[order[s + q]]
+        M = _pairwise(buf, s, k)
+        for a in range(dim):
+            sx = 0.0
+            sv = 0.0
+            for q in range(k):
+                p = order[s + q]
+                sx += buf[s + q] * x[p, a]
+                sv += buf[s + q] * v[p, a]
+            X[b, a] = sx / M
+            V[b, a] = sv / M
+        for q in range(k):
+            p = order[s + q]
+            for a in range(dim):
+                rel[s + q, a] = x[p, a] - X[b, a]
+        if dim == 2:
+            for q in range(k):
+                p = order[s + q]
+                w0 = v[p, 0] - V[b, 0]
+                w1 = v[p, 1] - V[b, 1]
+                buf2[s + q] = buf[s + q] * (rel[s + q, 0] * w1 - rel[s + q, 1] * w0)
+            L[b, 0] = _pairwise(buf2, s, k)
+            for q in range(k):
+                buf2[s + q] = buf[s + q] * (rel[s + q, 0] * rel[s + q, 0] + rel[s + q, 1] * rel[s + q, 1])
+            inertia[b, 0, 0] = _pairwise(buf2, s, k)
+        else:
+            for a in range(3):
+                L[b, a] = 0.0
+                for c in range(3):
+                    inertia[b, a, c] = 0.0
+            for q in range(k):
+                p = order[s + q]
+                r0, r1, r2 = rel[s + q, 0], rel[s + q, 1], rel[s + q, 2]
+                w0, w1, w2 = v[p, 0] - V[b, 0], v[p, 1] - V[b, 1], v[p, 2] - V[b, 2]
+                mb = buf[s + q]
+                L[b, 0] += mb * (r1 * w2 - r2 * w1)
+                L[b, 1] += mb * (r2 * w0 - r0 * w2)
+                L[b, 2] += mb * (r0 * w1 - r1 * w0)
+                rr = (r0 * r0 + r2 * r2) + r1 * r1
+                for a in range(3):
+                    for c in range(3):
+                        t = rel[s + q, a] * rel[s + q, c]
+                        inertia[b, a, c] += mb * ((rr * 1.0 - t) if a == c else (rr * 0.0 - t))
+
+
+@njit(cache=True)
+def _rigid_rows(order, bounds, V, omega, rel, v_new):
+    """``v_new = V + omega x rel`` for every body particle (2-D: ``omega[b, 0]`` about z)."""
+    dim = V.shape[1]
+    for b in range(bounds.size - 1):
+        for q in range(bounds[b], bounds[b + 1]):
+            p = order[q]
+            if dim == 2:
+                o = omega[b, 0]
+                v_new[p, 0] = V[b, 0] + o * -rel[q, 1]
+                v_new[p, 1] = V[b, 1] + o * rel[q, 0]
+            else:
+                o0, o1, o2 = omega[b, 0], omega[b, 1], omega[b, 2]
+                r0, r1, r2 = rel[q, 0], rel[q, 1], rel[q, 2]
+                v_new[p, 0] = V[b, 0] + (o1 * r2 - o2 * r1)
+                v_new[p, 1] = V[b, 1] + (o2 * r0 - o0 * r2)
+                v_new[p, 2] = V[b, 2] + (o0 * r1 - o1 * r0)
 
 
 @dataclass
@@ -48,12 +160,20 @@ class RigidBodies:
     def count(self) -> int:
         return self.X.shape[0]
 
+    def _index(self):
+        """The particles sorted by body (stable) and where each body's run starts: ``(order,
+        bounds)``, body ``b`` being ``order[bounds[b]:bounds[b + 1]]`` (computed once)."""
+        cached = self.__dict__.get("_order")
+        if cached is None or cached[1].size != self.count + 1:
+            order = np.argsort(self.body, kind="stable")
+            cached = self.__dict__["_order"] = (order, np.searchsorted(self.body[order], np.arange(self.count + 1)))
+        return cached
+
     def members(self) -> list[np.ndarray]:
         """Each body's particle indices, ascending (computed once: bodies keep their particles)."""
         cached = self.__dict__.get("_members")
         if cached is None or len(cached) != self.count:
-            order = np.argsort(self.body, kind="stable")
-            bounds = np.searchsorted(self.body[order], np.arange(self.count + 1))
+            order, bounds = self._index()
             cached = [order[bounds[b]:bounds[b + 1]] for b in range(self.count)]
             self.__dict__["_members"] = cached
         return cached
@@ -61,28 +181,27 @@ class RigidBodies:
     def rigid_velocities(self, x, v, m):
         """Body velocities ``V`` (B, dim) and angular velocities ``omega`` (B,) in 2-D or (B, 3) in
         3-D from the particles' momenta; returns ``(V, omega, v_rigid)`` with the particle velocities
-        replaced inside bodies (others unchanged)."""
+        replaced inside bodies (others unchanged).  One compiled pass over the bodies' particles
+        (:func:`_moments`), the 3-D inertia tensors solved together."""
         dim = x.shape[1]
-        v_new = v.copy()
-        V = np.zeros((self.count, dim))
-        omega = np.zeros(self.count) if dim == 2 else np.zeros((self.count, 3))
-        for b, sel in enumerate(self.members()):
-            mb = m[sel]
-            M = mb.sum()
-            X = np.sum(mb[:, None] * x[sel], axis=0) / M
-            rel = x[sel] - X
-            V[b] = np.sum(mb[:, None] * v[sel], axis=0) / M
-            if dim == 2:
-                L = np.sum(mb * _cross(rel, v[sel] - V[b]))
-                inertia = np.sum(mb * np.einsum("na,na->n", rel, rel))
-                omega[b] = L / inertia if inertia > 0 else 0.0
-                v_new[sel] = V[b] + omega[b] * np.stack([-rel[:, 1], rel[:, 0]], axis=1)
-            else:
-                L = np.sum(mb[:, None] * np.cross(rel, v[sel] - V[b]), axis=0)
-                r2 = np.einsum("na,na->n", rel, rel)
-                inertia = np.sum(mb[:, None, None] * (r2[:, None, None] * np.eye(3) - rel[:, :, None] * rel[:, None, :]), axis=0)
-                omega[b] = np.linalg.solve(inertia, L) if np.linalg.det(inertia) > 0 else 0.0
-                v_new[sel] = V[b] + np.cross(omega[b], rel)
+        order, bounds = self._index()
+        B = self.count
+        X, V = np.zeros((B, dim)), np.zeros((B, dim))
+        L, inertia, rel = np.zeros((B, 3)), np.zeros((B, 3, 3)), np.zeros((order.size, dim))
+        _moments(order, bounds, np.ascontiguousarray(x, float), np.ascontiguousarray(v, float),
+                 np.ascontiguousarray(m, float), X, V, L, inertia, rel)
+        if dim == 2:
+            I2 = inertia[:, 0, 0]
+            omega = np.where(I2 > 0, L[:, 0] / np.where(I2 > 0, I2, 1.0), 0.0)
+            spin = omega[:, None]
+        else:
+            omega = np.zeros((B, 3))
+            ok = np.linalg.det(inertia) > 0 if B else np.zeros(0, bool)
+            if np.any(ok):
+                omega[ok] = np.linalg.solve(inertia[ok], L[ok][:, :, None])[:, :, 0]
+            spin = omega
+        v_new = np.array(v, float, copy=True)
+        _rigid_rows(order, bounds, V, np.ascontiguousarray(spin), rel, v_new)
         return V, omega, v_new
 
     def advance(self, V, omega, dt: float, x: np.ndarray, v: np.ndarray):

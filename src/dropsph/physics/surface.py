@@ -42,10 +42,11 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
+from numba import njit, prange
 
 from ..kernels import _w, cubic_spline, smoothing_length
 from ..lattice import box
-from ..neighbours import Boundaries, PairList, build_pairs, connected_groups
+from ..neighbours import Boundaries, PairList, build_pairs, connected_groups, within_reach
 from ..operators import _correction_matrices, colour_gradient, kernel_sum
 from .projection import divergence_of_position
 
@@ -93,13 +94,25 @@ def surface_areas(x, vol, present, pairs: PairList, spacing: float, cutoff_spaci
     return np.where(present, factor * weight, 0.0), kappa
 
 
+@njit(cache=True, parallel=True)
+def _smoothed(raw, w0, indptr, j, sign, w, out):
+    """``out_i = raw_i w0 + sum_j raw_j sign_ij W_ij`` over each particle's pairs, in their order."""
+    dim = raw.shape[1]
+    for i in prange(indptr.size - 1):
+        for a in range(dim):
+            acc = 0.0
+            for k in range(indptr[i], indptr[i + 1]):
+                acc += raw[j[k], a] * sign[k, a] * w[k]
+            out[i, a] = raw[i, a] * w0 + acc
+
+
 def smoothed_normals(raw: np.ndarray, pairs: PairList) -> np.ndarray:
     """Unit vectors (N, dim) of the kernel-smoothed ``raw`` vectors ``sum_j raw_j W_ij`` (self term
     included; mirror ghosts flip their components); zero rows stay zero."""
     n, dim = raw.shape
-    smooth = raw * _w(0.0, pairs.h, dim)
-    for a in range(dim):
-        smooth[:, a] += np.bincount(pairs.i, weights=raw[pairs.j, a] * pairs.sign[:, a] * pairs.w, minlength=n)
+    smooth = np.empty((n, dim))
+    _smoothed(np.ascontiguousarray(raw, float), float(_w(0.0, pairs.h, dim)), pairs.indptr, pairs.j,
+              np.ascontiguousarray(pairs.sign, float), pairs.w, smooth)
     return smooth / np.maximum(np.linalg.norm(smooth, axis=1), 1e-300)[:, None]
 
 
@@ -139,9 +152,7 @@ def _near_free_surface(vol, present, pairs: PairList) -> np.ndarray:
     Beyond them the support is full and the colour gradient is only the noise of the particles'
     disorder."""
     free = present & (divergence_of_position(vol, pairs) < FREE_SURFACE * pairs.dim)
-    near = free.copy()
-    np.logical_or.at(near, pairs.i, free[pairs.j])
-    return near & present
+    return within_reach(pairs, free) & present
 
 
 def _curvature_signed(x, grad_c, vol, h, pairs, active):
