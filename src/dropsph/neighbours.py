@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit, prange
 
-from .kernels import _dwdr, _w
+from .pair_kernels import _both_active, _copy_kept, _gradients, _group_labels, _kept_per_row, _pair_geometry, _reach
 
 
 @dataclass(frozen=True)
@@ -210,24 +210,10 @@ def neighbour_lists(x: np.ndarray, r_cut: float, n_query: int | None = None) -> 
     return indptr, out
 
 
-@njit(cache=True, parallel=True)
-def _pair_geometry(x, xall, indptr, jext, h, dim, xij, r, w, dwdr, source, sign_all, j_out, sign_out, i_out):
-    n = indptr.shape[0] - 1
-    for i in prange(n):
-        for k in range(indptr[i], indptr[i + 1]):
-            j = jext[k]
-            s = 0.0
-            for a in range(dim):
-                d = x[i, a] - xall[j, a]
-                xij[k, a] = d
-                s += d * d
-                sign_out[k, a] = sign_all[j, a]
-            rr = np.sqrt(s)
-            r[k] = rr
-            w[k] = _w(rr, h, dim)
-            dwdr[k] = _dwdr(rr, h, dim)
-            j_out[k] = source[j]
-            i_out[k] = i
+def unit_signs(nnz: int, dim: int) -> np.ndarray:
+    """The mirror signs (nnz, dim) of pairs without mirror ghosts: ones, as a read-only broadcast
+    (nothing to write or to read per pair)."""
+    return np.broadcast_to(np.ones(dim), (nnz, dim))
 
 
 @dataclass
@@ -237,7 +223,8 @@ class PairList:
     ``indptr`` (N+1,); per pair: ``j`` source index (N-range), ``jext`` index into the
     ghost-extended set, ``sign`` (nnz, dim) mirror signs of ``j``, ``xij`` (nnz, dim) m,
     ``r`` (nnz,) m, ``w`` (nnz,) m^-dim, ``dwdr`` (nnz,) m^-(dim+1).  ``h`` m, ``dim``;
-    ``boundaries``: the symmetry planes and periodic directions the ghosts stand for.
+    ``boundaries``: the symmetry planes and periodic directions the ghosts stand for.  Without
+    mirror planes every sign is 1 and ``sign`` is a read-only broadcast of ones (:func:`unit_signs`).
     """
 
     indptr: np.ndarray
@@ -261,21 +248,38 @@ class PairList:
     def n(self) -> int:
         return self.indptr.size - 1
 
+    @property
+    def mirrored(self) -> bool:
+        """Whether any pair is with a mirror ghost (some ``sign`` is -1)."""
+        return bool(self.boundaries.mirror)
+
     def gradients(self) -> np.ndarray:
-        """``grad_i W_ij`` per pair (nnz, dim) [m^-(dim+1)] (zero for coincident particles)."""
-        return self.xij * np.where(self.r > 0, self.dwdr / np.where(self.r > 0, self.r, 1.0), 0.0)[:, None]
+        """``grad_i W_ij`` per pair (nnz, dim) [m^-(dim+1)] (zero for coincident particles):
+        ``x_ij dW/dr / r``, one compiled pass."""
+        out = np.empty_like(self.xij)
+        _gradients(self.xij, self.r, self.dwdr, out)
+        return out
 
     def restrict(self, active: np.ndarray) -> "PairList":
         """The pairs whose both ends are ``active`` (N,) bool; rows of inactive particles become empty."""
-        return self.restrict_pairs(active[self.i] & active[self.j])
+        keep = np.empty(self.j.size, np.bool_)
+        _both_active(self.indptr, self.j, np.ascontiguousarray(active, np.bool_), keep)
+        return self.restrict_pairs(keep)
 
     def restrict_pairs(self, keep: np.ndarray) -> "PairList":
-        """The pairs where ``keep`` (nnz,) bool is set, in their order."""
-        counts = np.bincount(self.i[keep], minlength=self.n)
-        indptr = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
-        return PairList(indptr=indptr, j=self.j[keep], jext=self.jext[keep], sign=self.sign[keep],
-                        xij=self.xij[keep], r=self.r[keep], w=self.w[keep], dwdr=self.dwdr[keep],
-                        h=self.h, dim=self.dim, i=self.i[keep], boundaries=self.boundaries)
+        """The pairs where ``keep`` (nnz,) bool is set, in their order (one compiled pass)."""
+        keep = np.ascontiguousarray(keep, np.bool_)
+        counts = np.zeros(self.n + 1, np.int64)
+        _kept_per_row(self.indptr, keep, counts)
+        indptr = np.cumsum(counts)
+        nnz, dim = int(indptr[-1]), self.dim
+        j, jext, i = np.empty(nnz, self.j.dtype), np.empty(nnz, self.jext.dtype), np.empty(nnz, self.i.dtype)
+        xij, r, w, dwdr = np.empty((nnz, dim)), np.empty(nnz), np.empty(nnz), np.empty(nnz)
+        sign = self.sign[keep] if self.mirrored else unit_signs(nnz, dim)
+        _copy_kept(self.indptr, keep, indptr, self.j, self.jext, self.i, self.xij, self.r, self.w, self.dwdr, j, jext, i,
+                   xij, r, w, dwdr)
+        return PairList(indptr=indptr, j=j, jext=jext, sign=sign, xij=xij, r=r, w=w, dwdr=dwdr, h=self.h, dim=dim, i=i,
+                        boundaries=self.boundaries)
 
 
 def build_pairs(x: np.ndarray, h: float, boundaries: Boundaries = Boundaries(), active: np.ndarray | None = None) -> PairList:
@@ -305,55 +309,20 @@ def _pair_list(x, g: Ghosts, indptr, jext, h, boundaries, active) -> PairList:
     w = np.empty(nnz)
     dwdr = np.empty(nnz)
     j = np.empty(nnz, dtype=np.int64)
-    sign = np.empty((nnz, dim))
+    mirrored = bool(boundaries.mirror)
+    sign = np.empty((nnz, dim)) if mirrored else unit_signs(nnz, dim)
     i = np.empty(nnz, dtype=np.int64)
-    _pair_geometry(x, g.x, indptr, jext, float(h), dim, xij, r, w, dwdr, g.source, np.ascontiguousarray(g.sign), j, sign, i)
+    _pair_geometry(x, g.x, indptr, jext, float(h), dim, xij, r, w, dwdr, g.source, np.ascontiguousarray(g.sign), j,
+                   sign if mirrored else np.empty((0, dim)), i, mirrored)
     return PairList(indptr=indptr, j=j, jext=jext, sign=sign, xij=xij, r=r, w=w, dwdr=dwdr, h=float(h), dim=dim, i=i,
                     boundaries=boundaries)
 
 
 def within_reach(pairs: PairList, mask: np.ndarray) -> np.ndarray:
     """Particles (N,) bool in ``mask`` or with a ``mask`` particle in their support."""
-    mask = np.asarray(mask, bool)
-    return mask | (np.bincount(pairs.i, weights=mask[pairs.j].astype(float), minlength=pairs.n) > 0)
-
-
-@njit(cache=True)
-def _root(parent, a):
-    while parent[a] != a:
-        parent[a] = parent[parent[a]]  # path halving
-        a = parent[a]
-    return a
-
-
-@njit(cache=True)
-def _group_labels(indptr, j, present, labels):
-    """Union-find over the pairs with both ends ``present``; ``labels`` numbered in the order of
-    each group's smallest index (as scipy.sparse.csgraph.connected_components numbers them).
-    Returns the number of groups."""
-    n = indptr.size - 1
-    parent = np.arange(n)
-    for i in range(n):
-        if not present[i]:
-            continue
-        for k in range(indptr[i], indptr[i + 1]):
-            c = j[k]
-            if present[c]:
-                a, b = _root(parent, i), _root(parent, c)
-                if a != b:
-                    if a < b:
-                        parent[b] = a
-                    else:
-                        parent[a] = b
-    count = 0
-    for i in range(n):
-        r = _root(parent, i)
-        if r == i:
-            labels[i] = count
-            count += 1
-        else:
-            labels[i] = labels[r]  # the root is the group's smallest index, labelled before i
-    return count
+    out = np.empty(pairs.n, np.bool_)
+    _reach(pairs.indptr, pairs.j, np.ascontiguousarray(mask, np.bool_), out)
+    return out
 
 
 def connected_groups(pairs: PairList, present: np.ndarray) -> tuple[int, np.ndarray]:

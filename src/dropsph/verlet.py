@@ -89,7 +89,9 @@ class VerletList:
         lo, size, nc = _cell_grid(padded3(near.x), 2.0 * self.h, near.x.shape[0])
         _sort_rows(indptr, jext, _cell_keys(padded3(g.x), lo, size, nc))
         key = (g.source << _IMAGE_BITS) | g.image
-        self._ref = (x.copy(), indptr, key[jext], jext < x.shape[0])
+        cand_key, real = key[jext], jext < x.shape[0]
+        # the real candidates' indices do not change until the next search; ghosts' are looked up per call
+        self._ref = (x.copy(), indptr, cand_key, real, np.where(real, cand_key >> _IMAGE_BITS, -1), bool(np.all(real)))
         self.rebuilds += 1
 
     def pairs(self, x: np.ndarray, active: np.ndarray | None = None) -> PairList:
@@ -100,10 +102,10 @@ class VerletList:
         ref = self._ref
         if ref is None or ref[0].shape != x.shape or (n and np.max(np.sum((x - ref[0]) ** 2, axis=1)) > 0.25 * self.skin ** 2):
             self._search(x)
-        _, cand_ptr, cand_key, real = self._ref
+        _, cand_ptr, cand_key, real, cand, all_real = self._ref
         g = make_ghosts(x, self.boundaries, 2.0 * self.h)
-        cand = np.where(real, cand_key >> _IMAGE_BITS, -1)
-        if not np.all(real):
+        if not all_real:
+            cand = cand.copy()
             # a ghost candidate is the ghost of today's set with the same source and image, if any
             gkey = (g.source[n:] << _IMAGE_BITS) | g.image[n:]
             order = np.argsort(gkey)

@@ -193,7 +193,7 @@ def free_surface_curvature(x, vol, free, pairs: PairList) -> tuple[np.ndarray, n
     zs, cz = _flat_colour(dim)
     depth = np.interp(colour, cz, zs * pairs.h)
     kappa = np.empty(n)
-    _fit_curvature(free, depth, normal, pairs.indptr, pairs.j, np.ascontiguousarray(pairs.sign, float), pairs.xij, pairs.w,
+    _fit_curvature(free, depth, normal, pairs.indptr, pairs.j, pairs.sign, pairs.xij, pairs.w,
                    float(w0), float(pairs.h), kappa)
     along = free[pairs.i] & free[pairs.j]
     num = kappa * w0 + np.bincount(pairs.i, weights=np.where(along, pairs.w * kappa[pairs.j], 0.0), minlength=n)

@@ -191,7 +191,7 @@ def exact_projection_operator(vol, m, rho, pairs: PairList, free: np.ndarray, re
     free = np.asarray(free, np.bool_)
     lmat = np.zeros((1, pairs.dim, pairs.dim)) if renormal is None else np.ascontiguousarray(renormal, float)
     args = (np.asarray(vol, float), np.asarray(m, float), 1.0 / np.asarray(rho, float) ** 2, pairs.indptr, pairs.j,
-            np.ascontiguousarray(pairs.sign, float), np.ascontiguousarray(grad), free, lmat, renormal is not None)
+            pairs.sign, np.ascontiguousarray(grad), free, lmat, renormal is not None)
     chunks = max(1, min(numba.get_num_threads() * 4, n))
     counts = np.zeros(n + 1, np.int64)
     # one pass into blocks with room for each row (ROW_ROOM), gathered into place; the two

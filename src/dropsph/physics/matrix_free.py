@@ -104,8 +104,7 @@ class ExactOperator:
         self.irho2 = 1.0 / np.asarray(rho, float) ** 2
         self.pairs, self.free = pairs, np.asarray(free, bool)
         self.grad = np.ascontiguousarray(pairs.gradients())
-        self.sign = np.ascontiguousarray(pairs.sign, float)
-        self.mirrored = bool(np.any(self.sign != 1.0))
+        self.sign, self.mirrored = pairs.sign, pairs.mirrored
         self.shape = (pairs.n, pairs.n)
         self._j = pairs.j.astype(np.int32) if pairs.n < np.iinfo(np.int32).max else pairs.j
         self._qm = np.empty((pairs.n, 2))

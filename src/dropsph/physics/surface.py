@@ -112,7 +112,7 @@ def smoothed_normals(raw: np.ndarray, pairs: PairList) -> np.ndarray:
     n, dim = raw.shape
     smooth = np.empty((n, dim))
     _smoothed(np.ascontiguousarray(raw, float), float(_w(0.0, pairs.h, dim)), pairs.indptr, pairs.j,
-              np.ascontiguousarray(pairs.sign, float), pairs.w, smooth)
+              pairs.sign, pairs.w, smooth)
     return smooth / np.maximum(np.linalg.norm(smooth, axis=1), 1e-300)[:, None]
 
 
