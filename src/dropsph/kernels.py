@@ -27,7 +27,7 @@ from numba import njit
 SUPPORT_Q = 2.0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _norm(h: float, dim: int) -> float:
     if dim == 1:
         return 1.0 / (6.0 * h)
@@ -36,7 +36,7 @@ def _norm(h: float, dim: int) -> float:
     return 1.0 / (4.0 * math.pi * h * h * h)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _w(r: float, h: float, dim: int) -> float:
     q = r / h
     if q >= 2.0:
@@ -48,7 +48,7 @@ def _w(r: float, h: float, dim: int) -> float:
     return a * t2
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _dwdr(r: float, h: float, dim: int) -> float:
     q = r / h
     if q >= 2.0:

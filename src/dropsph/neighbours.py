@@ -308,12 +308,13 @@ def _pair_list(x, g: Ghosts, indptr, jext, h, boundaries, active) -> PairList:
     r = np.empty(nnz)
     w = np.empty(nnz)
     dwdr = np.empty(nnz)
-    j = np.empty(nnz, dtype=np.int64)
+    ghosts = g.x.shape[0] > n  # without ghosts every pair's source is its index
+    j = np.empty(nnz, dtype=np.int64) if ghosts else jext
     mirrored = bool(boundaries.mirror)
     sign = np.empty((nnz, dim)) if mirrored else unit_signs(nnz, dim)
     i = np.empty(nnz, dtype=np.int64)
     _pair_geometry(x, g.x, indptr, jext, float(h), dim, xij, r, w, dwdr, g.source, np.ascontiguousarray(g.sign), j,
-                   sign if mirrored else np.empty((0, dim)), i, mirrored)
+                   sign if mirrored else np.empty((0, dim)), i, mirrored, ghosts)
     return PairList(indptr=indptr, j=j, jext=jext, sign=sign, xij=xij, r=r, w=w, dwdr=dwdr, h=float(h), dim=dim, i=i,
                     boundaries=boundaries)
 

@@ -12,7 +12,10 @@ from .kernels import _dwdr, _w
 
 
 @njit(cache=True, parallel=True)
-def _pair_geometry(x, xall, indptr, jext, h, dim, xij, r, w, dwdr, source, sign_all, j_out, sign_out, i_out, signs):
+def _pair_geometry(x, xall, indptr, jext, h, dim, xij, r, w, dwdr, source, sign_all, j_out, sign_out, i_out, signs,
+                   sources):
+    """Each pair's ``x_ij``, ``r``, ``W``, ``dW/dr`` and row ``i``; with ``signs`` its mirror signs,
+    with ``sources`` its source index (without ghosts that is ``jext`` itself)."""
     n = indptr.shape[0] - 1
     for i in prange(n):
         for k in range(indptr[i], indptr[i + 1]):
@@ -28,7 +31,8 @@ def _pair_geometry(x, xall, indptr, jext, h, dim, xij, r, w, dwdr, source, sign_
             r[k] = rr
             w[k] = _w(rr, h, dim)
             dwdr[k] = _dwdr(rr, h, dim)
-            j_out[k] = source[j]
+            if sources:
+                j_out[k] = source[j]
             i_out[k] = i
 
 

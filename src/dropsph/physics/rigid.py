@@ -216,8 +216,9 @@ class RigidBodies:
             x_new[sel] = self.X[b] + rel
             if dim == 2:
                 v_new[sel] = V[b] + omega[b] * np.stack([-rel[:, 1], rel[:, 0]], axis=1)
-            else:
-                v_new[sel] = V[b] + np.cross(omega[b], rel)
+            else:  # V + omega x rel, written out as np.cross computes it
+                o, r0, r1, r2 = omega[b], rel[:, 0], rel[:, 1], rel[:, 2]
+                v_new[sel] = V[b] + np.stack([o[1] * r2 - o[2] * r1, o[2] * r0 - o[0] * r2, o[0] * r1 - o[1] * r0], axis=1)
         return x_new, v_new
 
 

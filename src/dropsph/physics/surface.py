@@ -165,15 +165,33 @@ def _curvature_signed(x, grad_c, vol, h, pairs, active):
     div = np.zeros(len(x))
     # d n_a / d x_a with the corrected gradient; ghost values are the source's times the mirror sign
     corr = _correction_matrices(vol, pb.indptr, pb.j, pb.xij, pb.r, pb.dwdr)
-    fac = vol[pb.j] * pb.dwdr / np.where(pb.r > 0, pb.r, np.inf)
-    for a in range(dim):
-        nj = normal[pb.j, a] * pb.sign[:, a]
-        diff = (nj - normal[pb.i, a]) * fac
-        raw = np.zeros((len(x), dim))
-        for b in range(dim):
-            raw[:, b] = np.bincount(pb.i, weights=diff * pb.xij[:, b], minlength=len(x))
-        div += np.einsum("nb,nb->n", corr[:, a, :], raw)
+    _corrected_divergence(normal, vol, corr, pb.indptr, pb.j, pb.sign, pb.xij, pb.r, pb.dwdr, div)
     return np.where(band, -div, 0.0)
+
+
+@njit(cache=True, parallel=True)
+def _corrected_divergence(normal, vol, corr, indptr, j, sign, xij, r, dwdr, div):
+    """``div_i = sum_a sum_b L_i[a, b] sum_j V_j (n_j,a - n_i,a) (grad_i W_ij)_b`` (the corrected
+    gradient of each component), in the order of the array expressions it replaces (einsum
+    sums three terms as ``(t0 + t2) + t1``), so the same numbers."""
+    dim = xij.shape[1]
+    for i in prange(indptr.size - 1):
+        total = 0.0
+        for a in range(dim):
+            raw0 = raw1 = raw2 = 0.0
+            for k in range(indptr[i], indptr[i + 1]):
+                fac = vol[j[k]] * dwdr[k] / (r[k] if r[k] > 0 else np.inf)
+                diff = (normal[j[k], a] * sign[k, a] - normal[i, a]) * fac
+                raw0 += diff * xij[k, 0]
+                raw1 += diff * xij[k, 1]
+                if dim == 3:
+                    raw2 += diff * xij[k, 2]
+            if dim == 3:
+                term = (corr[i, a, 0] * raw0 + corr[i, a, 2] * raw2) + corr[i, a, 1] * raw1
+            else:
+                term = corr[i, a, 0] * raw0 + corr[i, a, 1] * raw1
+            total = total + term if a > 0 else 0.0 + term
+        div[i] = total
 
 
 def kernel_surface_constants(dim: int, cutoff_spacings: float = 3.1) -> tuple[float, float, float]:
