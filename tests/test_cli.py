@@ -188,3 +188,19 @@ def test_help_and_cases_start_without_the_numerical_modules():
             "print(sorted(m for m in ('numba', 'scipy', 'CoolProp', 'h5py', 'matplotlib') if m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "[]"
+
+
+def test_a_reader_that_stops_early_ends_the_listing_without_a_traceback():
+    """``dropsph cases | head -1``: the listing stops when its reader closes the pipe, with the
+    exit status of SIGPIPE (141) and nothing on stderr."""
+    import subprocess
+    import sys
+
+    # more than a pipe's buffer (64 KiB), so that the writer meets the closed pipe whatever the timing
+    code = "import sys\nfrom dropsph.cli import main\nfor _ in range(100):\n    rc = main(['cases'])\n    if rc:\n        sys.exit(rc)"
+    proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE, bufsize=0)
+    first = proc.stdout.read(16)  # some of the first line, then the reader goes away
+    proc.stdout.close()
+    err = proc.stderr.read().decode()
+    assert first and proc.wait(timeout=60) == 141
+    assert err == ""

@@ -4,6 +4,7 @@ layer on the Python API (the analysis commands are in :mod:`dropsph.commands`)."
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import tomllib
 from pathlib import Path
@@ -18,6 +19,7 @@ from .version import __version__
 
 
 EXIT_INTERRUPTED = 4  # stopped by SIGTERM or SIGINT with a checkpoint: --resume continues
+EXIT_BROKEN_PIPE = 141  # 128 + SIGPIPE: stdout was closed by its reader (a shell pipeline's head)
 
 
 def _cmd_cases(args) -> int:
@@ -326,6 +328,11 @@ def main(argv=None) -> int:
         how = f"; continue with: dropsph run --resume {folder}" if folder else ""
         print(f"dropsph: {err}{how}", file=sys.stderr)
         return EXIT_INTERRUPTED
+    except BrokenPipeError:
+        # the reader of stdout went away (``dropsph cases | head``): no traceback, and none at exit
+        # when Python flushes stdout again; the exit status of a process ended by SIGPIPE
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return EXIT_BROKEN_PIPE
 
 
 if __name__ == "__main__":
