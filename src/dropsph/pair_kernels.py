@@ -11,6 +11,15 @@ from numba import njit, prange
 from .kernels import _dwdr, _w
 
 
+@njit(cache=True, inline="always")
+def einsum_dot(a0, a1, a2, b0, b1, b2, three):
+    """``a . b`` of 2 or 3 components, summed in the order of numpy's einsum (``(a0 b0 + a2 b2) +
+    a1 b1`` for three), so that a compiled pass equals the einsum expression it replaced to the bit."""
+    if three:
+        return (a0 * b0 + a2 * b2) + a1 * b1
+    return a0 * b0 + a1 * b1
+
+
 @njit(cache=True, parallel=True)
 def _pair_geometry(x, xall, indptr, jext, h, dim, xij, r, w, dwdr, source, sign_all, j_out, sign_out, i_out, signs,
                    sources):

@@ -11,6 +11,7 @@ import numpy as np
 from numba import njit, prange
 
 from ..neighbours import PairList
+from ..pair_kernels import einsum_dot
 
 
 @njit(cache=True, parallel=True)
@@ -58,15 +59,6 @@ def _exact_apply(qm, indptr, j, sign, mirrored, grad, g, out):
         out[i] = g[i, last] * acc
 
 
-@njit(cache=True, inline="always")
-def _dot(a0, a1, a2, b0, b1, b2, three):
-    """``a . b`` of 2 or 3 components, summed in the order of numpy's einsum (``(a0 b0 + a2 b2) +
-    a1 b1`` for three), so that :func:`_exact_diagonal` equals the array expression to the bit."""
-    if three:
-        return (a0 * b0 + a2 * b2) + a1 * b1
-    return a0 * b0 + a1 * b1
-
-
 @njit(cache=True, parallel=True)
 def _exact_diagonal(vol, m, irho2, indptr, j, grad, free, out):
     """The diagonal of :meth:`ExactOperator.diagonal` in one pass over each particle's pairs."""
@@ -83,14 +75,14 @@ def _exact_diagonal(vol, m, irho2, indptr, j, grad, free, out):
             g0 = grad[k, 0]
             g1 = grad[k, 1]
             g2 = grad[k, 2] if three else 0.0
-            s1 += vol[jj] * _dot(g0, g1, g2, g0, g1, g2, three)
+            s1 += vol[jj] * einsum_dot(g0, g1, g2, g0, g1, g2, three)
             v0 += vol[jj] * g0
             v1 += vol[jj] * g1
             v2 += vol[jj] * g2
             m0 += m[jj] * g0
             m1 += m[jj] * g1
             m2 += m[jj] * g2
-        out[i] = vol[i] * irho2[i] * (m[i] * s1 + _dot(v0, v1, v2, m0, m1, m2, three))
+        out[i] = vol[i] * irho2[i] * (m[i] * s1 + einsum_dot(v0, v1, v2, m0, m1, m2, three))
 
 
 class ExactOperator:

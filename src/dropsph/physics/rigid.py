@@ -16,6 +16,8 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
+from ..pair_kernels import einsum_dot
+
 
 def _cross(a, b):
     if a.shape[-1] == 2:
@@ -108,7 +110,7 @@ def _moments(order, bounds, x, v, m, X, V, L, inertia, rel):
                 L[b, 0] += mb * (r1 * w2 - r2 * w1)
                 L[b, 1] += mb * (r2 * w0 - r0 * w2)
                 L[b, 2] += mb * (r0 * w1 - r1 * w0)
-                rr = (r0 * r0 + r2 * r2) + r1 * r1
+                rr = einsum_dot(r0, r1, r2, r0, r1, r2, True)
                 for a in range(3):
                     for c in range(3):
                         t = rel[s + q, a] * rel[s + q, c]
