@@ -401,27 +401,75 @@ def taylor_green(n, nu=1e-6, re=100.0):
     return Particles.from_arrays(x, Phase.LIQUID, L0, 300.0, RHO, velocity=v), L, k
 
 
-@pytest.mark.parametrize("method", ["direct", "amg", "sgs"])
-def test_taylor_green_vortex_decays_at_the_viscous_rate_early_on(method):
-    """Periodic Taylor-Green vortex (Re = 100): the kinetic energy decays as exp(-4 nu k^2 t).
-    The enclosed PPE (no free surface) is solved for the pressure up to a constant.  Over the
-    first 0.15 decay times (e-folding of the energy) at CFL 0.05 the decay rate is within 1 %
-    (measured: 0.4 %); after about 0.2 the flow on the stretched lattice breaks down (see
-    docs/method.md), so this is not yet the full decay."""
+@pytest.mark.parametrize("n, method", [pytest.param(64, "auto", marks=pytest.mark.validation), (64, "sgs"), (32, "auto"), (32, "amg")])
+def test_taylor_green_vortex_decays_at_the_exact_rate(n, method):
+    """Periodic Taylor-Green vortex (Re = 100): the kinetic energy decays as exp(-4 nu k^2 t).  The
+    liquid fills its periodic cell (``free_surface=False``), so it is projected as enclosed (Shao &
+    Lo's Laplacian with the difference-form gradient), with particle shifting (A = 5) and the
+    velocity's Taylor correction.  Over one decay time (the e-folding of the energy) at CFL 0.05
+    the energy stays within 2 % of the exact decay at every tenth of it (64^2, the direct solve that
+    ``auto`` takes, 36 s, and the compiled sweep, 14 s: 1.04 % measured; 32^2: 0.44 %).  Without the
+    shifting it was 41 % low at the end (32^2); with the exact projection's symmetric gradient 81 %
+    (docs/method.md)."""
     from dropsph.neighbours import Boundaries
 
     nu = 1e-6
-    p, L, k = taylor_green(32, nu)
+    p, L, k = taylor_green(n, nu)
     ke0 = np.sum(p.v ** 2)
-    models = FlowModels(viscosity=nu * RHO)
+    models = FlowModels(viscosity=nu * RHO, shifting=5.0, free_surface=False)
     models.solver.method = method
     solver = FlowSolver(p, models, Boundaries(periodic=((0, 0.0, L), (1, 0.0, L))))
-    t_end = 0.15 / (4 * nu * k * k)
-    while solver.t < t_end:
-        solver.step(min(solver.stable_dt(cfl=0.05), t_end - solver.t))
-    rate = -np.log(np.sum(p.v ** 2) / ke0) / solver.t
-    assert abs(rate / (4 * nu * k * k) - 1) < 0.01
+    tau = 1 / (4 * nu * k * k)
+    errors, iterations = [], []
+    for tenth in range(1, 11):
+        while solver.t < tenth * tau / 10 * (1 - 1e-12):
+            solver.step(min(solver.stable_dt(cfl=0.05), tenth * tau / 10 - solver.t))
+            iterations.append(models.solver.iterations)
+        errors.append(np.sum(p.v ** 2) / ke0 / np.exp(-solver.t / tau) - 1)
+    assert max(np.abs(errors)) < 0.02, errors
+    assert abs(-np.log(np.sum(p.v ** 2) / ke0) / solver.t * tau - 1) < 0.02  # the rate over the whole decay
     assert np.all((p.x >= 0) & (p.x < L))  # wrapped back into the periodic cell
+    assert max(iterations) <= (0 if models.solver.used == "direct" else 30)
+
+
+def test_an_enclosed_disordered_liquid_is_projected_with_a_gradient_free_of_its_constant():
+    """A liquid filling a 5 %-perturbed periodic cell: the projection reduces the divergence of a
+    swirl (measured: to 0.165 of the predictor's).  With the exact projection's symmetric gradient,
+    which does not vanish for the pressure's free constant on a disordered lattice, the divergence
+    grew to 2.6 times the predictor's."""
+    from dropsph.neighbours import Boundaries
+
+    n, rng = 24, np.random.default_rng(3)
+    L, k = n * L0, 2 * np.pi / (n * L0)
+    x = np.mod(lattice.box([0, 0], [L, L], L0) + 0.05 * L0 * rng.standard_normal((n * n, 2)), L)
+    v = 1e-3 * np.stack([np.sin(k * x[:, 1]) + 0.3 * np.cos(2 * k * x[:, 0]), np.cos(k * x[:, 0]) * np.sin(2 * k * x[:, 1])], 1)
+    p = Particles.from_arrays(x, Phase.LIQUID, L0, 300.0, RHO, velocity=v)
+    solver = FlowSolver(p, FlowModels(viscosity=0.0, tol=1e-10), Boundaries(periodic=((0, 0.0, L), (1, 0.0, L))))
+    solver.step(1e-4)
+    last = solver.last
+    assert not np.any(last["free"])  # enclosed by the free-surface test too
+    before = divergence(last["v_star"], p.volume, last["pairs"])
+    after = divergence(p.v, p.volume, last["pairs"])
+    assert np.sqrt(np.mean(after ** 2)) < 0.25 * np.sqrt(np.mean(before ** 2))
+
+
+def test_the_shifted_velocity_follows_a_linear_flow_exactly(rng):
+    """The Taylor correction after shifting: ``v + (dx . grad) v`` is the velocity at the shifted
+    position for a linear field on a disordered particle set, also beside a mirror plane (whose
+    ghosts flip the normal component)."""
+    from dropsph.neighbours import Boundaries
+    from dropsph.physics.shifting import shifted_velocity
+
+    x = lattice.box([0, 0], [14 * L0, 14 * L0], L0) + 0.5 * L0
+    x = x + rng.uniform(-0.1, 0.1, x.shape) * L0
+    vol = np.full(len(x), L0 * L0)
+    dx = rng.uniform(-0.1, 0.1, x.shape) * L0
+    # dv_c / dx_a; beside the plane y = 0 a field its mirror image continues: v_x even, v_y odd in y
+    for b, grad in ((Boundaries(), [[0.3, -1.2], [0.7, 0.4]]), (Boundaries(mirror=((1, 0.0),)), [[0.3, 0.0], [0.0, 0.4]])):
+        pairs = build_pairs(x, smoothing_length(L0), b)
+        got = shifted_velocity(x @ np.transpose(grad), dx, vol, pairs)
+        assert np.allclose(got, (x + dx) @ np.transpose(grad), rtol=0, atol=1e-9 * np.abs(x @ np.transpose(grad)).max())
+        assert not np.allclose(got, x @ np.transpose(grad), rtol=0, atol=1e-3 * np.abs(x @ np.transpose(grad)).max())
 
 
 def test_the_iterative_solve_is_repeatable_and_leaves_numpy_random_alone():

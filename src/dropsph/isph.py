@@ -6,7 +6,9 @@ One step of :meth:`FlowSolver.step`, in this fixed order (Shao & Lo 2003; Koshiz
 2. predictor ``v* = v^n + dt a``, ``x* = x^n + dt v*``;
 3. neighbours at ``x*``; free surface from ``div r``; with a surface tension the balanced continuum
    surface force at ``x*`` is added to ``v*`` (:mod:`dropsph.physics.capillarity`); PPE (``p = 0`` on
-   the free surface; by default the exact discrete projection ``D G p = -D v*/dt``) solved directly
+   the free surface; by default the exact discrete projection ``D G p = -D v*/dt``; an enclosed liquid,
+   without free-surface particles, by Shao & Lo's Laplacian and, in step 4, the difference-form gradient,
+   which vanishes for a constant on any particle set: Cummins & Rudman 1999) solved directly
    or by preconditioned CG; with a surface tension the free-surface rows of ``G`` and of the surface
    force are renormalised (one-sided supports; the PPE is then non-symmetric); with a contact angle
    (:mod:`dropsph.physics.wetting`) the curvature has the contact-line kink, the solids take the
@@ -14,7 +16,8 @@ One step of :meth:`FlowSolver.step`, in this fixed order (Shao & Lo 2003; Koshiz
    liquid's pressure on them (not the surface force on their own particles);
 4. corrector ``v^{n+1} = v* - dt grad p / rho`` (eq 19), ``x^{n+1} = x^n + dt (v^n + v^{n+1})/2``
    (``position_update = "symplectic"``: ``x^n + dt v^{n+1}`` as the rigid bodies move, less the pressure
-   force's torque about ``x^n``, :func:`~.physics.momentum.without_net_torque`), and :mod:`~.physics.shifting`;
+   force's torque about ``x^n``, :func:`~.physics.momentum.without_net_torque`), and :mod:`~.physics.shifting`
+   with the velocity's Taylor correction;
 5. rigid bodies: each body's particles take the body's rigid velocity (momentum conserving) and
    move rigidly from ``x^n`` (:mod:`dropsph.physics.rigid`); bodies closer than ``l0`` to each
    other or to fixed particles are pushed apart (inelastic contact);
@@ -31,22 +34,21 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.sparse as sp
 
 from .kernels import smoothing_length
 from .neighbours import Boundaries, connected_groups, within_reach
 from .verlet import VerletList
-from .operators import density_summation
+from .operators import density_summation, gradient
 from .particles import Particles, Phase
 from .physics.capillarity import (capillary_time_step, csf_acceleration, free_surface_curvature, interior_curvature,
                                   surface_curvature, without_net_force)
 from .physics.pairwise import cohesion_acceleration
 from .physics.momentum import pressure_acceleration, viscous_acceleration, without_net_torque
 from .physics.exact_operator import ExactOperator
-from .physics.projection import (PressureSolver, divergence, exact_projection_operator, free_surface,
+from .physics.projection import (PressureSolver, divergence, enclosed_system, exact_projection_operator, free_surface,
                                  free_surface_renormalisation, ppe_matrix, renormalised_rows)
 from .physics.rigid import RigidBodies
-from .physics.shifting import shifting_displacement
+from .physics.shifting import shifted_velocity, shifting_displacement
 from .threads import serial_blas
 
 
@@ -65,11 +67,12 @@ class FlowModels:
     error it corrects per step; below :data:`RELAX_MIN_STEP` scaled with the step, so that its 1/dt
     velocity stays bounded; with a surface tension only where no free-surface particle is in the
     support, where the kernel's truncation shortens the sum: correcting it stirred a drop at rest),
-    ``free_surface_threshold`` (fraction of ``dim`` for ``div r``), ``tol``: relative residual of an iterative PPE
+    ``free_surface_threshold`` (fraction of ``dim`` for ``div r``), ``free_surface`` (False: the liquid fills
+    its periodic or walled domain and is projected as enclosed, step 3), ``tol``: relative residual of an iterative PPE
     solve (:class:`~dropsph.physics.projection.PressureSolver`: the divergence left relative to the predictor's;
     the direct solve of small systems is exact); ``ppe``: ``"exact"`` (the PPE is the product of the SPH
     divergence and eq 19's gradient: divergence-free to the solver's tolerance) or ``"shao-lo"`` (Shao & Lo's Laplacian);
-    ``shifting``: coefficient ``A`` of Lind et al.'s particle shifting (0: off; about 2 in long runs);
+    ``shifting``: coefficient ``A`` of Lind et al.'s particle shifting (0: off; 2-5 in long runs);
     ``position_update``: ``"trapezoid"`` or ``"symplectic"`` (step 4; the trapezoid stirs a pair-force
     liquid in proportion to the step, docs/method.md); ``evaporation``: e.g. :class:`~dropsph.physics.evaporation.ScaledEvaporation`, applied after the
     corrector (None: no drying); ``surface_tension`` N/m of the liquid's free surface as a
@@ -86,6 +89,7 @@ class FlowModels:
     cutoff_spacings: float = 3.1
     relax: float = 0.0
     free_surface_threshold: float = 0.75
+    free_surface: bool = True
     tol: float = 3e-3
     ppe: str = "exact"
     shifting: float = 0.0
@@ -223,7 +227,8 @@ class FlowSolver:
         x_star = p.x + dt * v_star
         pairs_s = self.verlet().pairs(x_star, active)
         vol = self.flow_mass / p.rho
-        free = free_surface(vol, pairs_s, m.free_surface_threshold) | ~active
+        free = (free_surface(vol, pairs_s, m.free_surface_threshold) if m.free_surface else False) | ~active
+        enclosed = bool(np.any(active)) and not np.any(free & active)
         kappa = renormal = groups = None
         if m.surface_tension > 0:
             groups = connected_groups(pairs_s, active)  # inactive particles have no pairs: each a group of its own
@@ -231,7 +236,7 @@ class FlowSolver:
                 kappa = surface_curvature(x_star, np.where(active, vol, 0.0), free & active, pairs_s, groups)
             else:
                 kappa = self._wetting_curvature(x_star, vol, free, active, pairs_s)
-            if m.ppe == "exact":
+            if m.ppe == "exact" and not enclosed:
                 renormal = free_surface_renormalisation(vol, pairs_s, free & active)
             a_s = csf_acceleration(m.surface_tension, kappa, free, self.flow_mass, p.rho, pairs_s, groups, renormal)
             # a wall's particles take the force too: the projection sees the balanced force there
@@ -241,37 +246,31 @@ class FlowSolver:
         div_star = divergence(v_star, vol, pairs_s)
         rhs = div_star / dt
         if m.relax > 0:
-            rho_star = density_summation(self.flow_mass, pairs_s)
             # the fraction relax of the density error per step, at most at the rate relax / RELAX_MIN_STEP
             weight = m.relax * min(1.0, dt / RELAX_MIN_STEP)
-            error = p.rho - rho_star
+            error = p.rho - density_summation(self.flow_mass, pairs_s)
             if m.surface_tension > 0:  # near the surface the sum is short by the kernel's truncation
                 error = np.where(within_reach(pairs_s, free & active), 0.0, error)
             rhs = rhs + weight * error / (p.rho * dt * dt)
         if m.ppe not in ("exact", "shao-lo"):
             raise ValueError(f"ppe must be 'exact' or 'shao-lo', got {m.ppe!r}")
         b = np.where(free, 0.0, -vol * rhs)
-        enclosed = bool(np.any(active)) and not np.any(free & active)
         x0 = np.where(free, 0.0, self.pressure)
         pres = None
-        if m.ppe == "exact" and not enclosed and m.solver.uses_matrix_free(p.n, p.x.shape[1], renormal is None):
+        exact = m.ppe == "exact" and not enclosed  # an enclosed liquid: Shao & Lo's Laplacian, see below
+        if exact and m.solver.uses_matrix_free(p.n, p.x.shape[1], renormal is None):
             pres = m.solver.solve_operator(ExactOperator(vol, self.flow_mass, p.rho, pairs_s, free), b, x0)
         if pres is None:
-            if m.ppe == "exact":
-                A = exact_projection_operator(vol, self.flow_mass, p.rho, pairs_s, free, renormal)
-            else:
-                A = ppe_matrix(vol, p.rho, pairs_s, self.eta, free)
-            if enclosed:
-                # the pressure of an enclosed liquid is defined up to a constant: the right-hand side
-                # loses its mean over the liquid (its component along the constant) and a tiny diagonal
-                # shift makes the matrix regular for the direct solve (relative change of the solution ~1e-12)
-                b = np.where(free, 0.0, b - b[~free].mean())
-                A = (A + sp.identity(A.shape[0], format="csr") * (1e-12 * A.diagonal().max())).tocsr()
+            A = (exact_projection_operator(vol, self.flow_mass, p.rho, pairs_s, free, renormal) if exact
+                 else ppe_matrix(vol, p.rho, pairs_s, self.eta, free))
+            A, b = enclosed_system(A, b, free) if enclosed else (A, b)
             pres = m.solver.solve(A, b, x0=x0, symmetric=renormal is None, dim=p.x.shape[1])
         pres = np.where(free, 0.0, pres)
-        if enclosed:
+        if enclosed:  # Cummins & Rudman's projection: a gradient that vanishes for a constant on any particle set
             pres = np.where(free, 0.0, pres - pres[~free].mean())
-        a_p = renormalised_rows(pressure_acceleration(pres, self.flow_mass, p.rho, pairs_s), renormal)
+            a_p = -gradient(pres, vol, pairs_s) / p.rho[:, None]
+        else:
+            a_p = renormalised_rows(pressure_acceleration(pres, self.flow_mass, p.rho, pairs_s), renormal)
         if renormal is not None:
             # renormalised free-surface rows do not cancel pairwise: the net force of pressure and
             # surface tension together on each body is taken out (a uniform, divergence-free shift)
@@ -286,7 +285,8 @@ class FlowSolver:
         if m.shifting > 0:
             vmax = float(np.max(np.linalg.norm(v_new, axis=1))) if p.n else 0.0
             shift = shifting_displacement(vol, pairs_s, free & active, m.shifting * self.h * vmax * dt, p.spacing)
-            x_new = x_new + np.where((moving & (p.body < 0))[:, None], shift, 0.0)
+            shift = np.where((moving & (p.body < 0))[:, None], shift, 0.0)
+            x_new, v_new = x_new + shift, shifted_velocity(v_new, shift, vol, pairs_s)
         if self.bodies is not None:
             V, omega, v_new = self.bodies.rigid_velocities(x_new, v_new, self.flow_mass)
             x_new, v_new = self.bodies.advance(V, omega, dt, x_new, v_new)

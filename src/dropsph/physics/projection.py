@@ -112,6 +112,15 @@ def ppe_matrix(vol, rho, pairs: PairList, eta: float, free: np.ndarray) -> sp.cs
     return (off + sp.diags(diag)).tocsr()
 
 
+def enclosed_system(A: sp.csr_matrix, b: np.ndarray, free: np.ndarray) -> tuple[sp.csr_matrix, np.ndarray]:
+    """The PPE of an enclosed liquid (no free-surface row), whose pressure is defined up to a
+    constant, made regular: the right-hand side loses its mean over the liquid (its component along
+    the constant) and a diagonal shift of 1e-12 of the largest diagonal makes the matrix regular for
+    the direct solve (relative change of the solution ~1e-12)."""
+    b = np.where(free, 0.0, b - b[~free].mean())
+    return (A + sp.identity(A.shape[0], format="csr") * (1e-12 * A.diagonal().max())).tocsr(), b
+
+
 MATRIX_FREE_MAXITER = 200  # 46-91 on 3-D droplets of 4k to 100k particles
 BAND_MAX_ENTRIES = 50_000_000  # the band's storage, (width + 1) * rows doubles: at most 400 MB
 

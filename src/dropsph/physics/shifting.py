@@ -7,15 +7,19 @@ After each projection step particles are moved down the gradient of their own co
 which evens out the particle distribution without changing the flow (Fickian shifting).  On the
 free surface only the tangential part is applied, so the surface does not swell: ``dx`` loses its
 component along the surface normal ``n = -grad C / |grad C|``.  The shift is limited to
-``max_fraction`` of the spacing.  Lengths m, t s.
+``max_fraction`` of the spacing.  A shifted particle takes the velocity of the flow where it
+lands, by the first term of the Taylor series, ``v_i' = v_i + (dx_i . grad) v_i`` (Xu, Stansby &
+Laurence 2009, J. Comput. Phys. 228, 6703; Lind et al. 2012), with the kernel-corrected gradient
+(:func:`~dropsph.operators.gradient`, ``form="corrected"``).  Lengths m, t s, velocities m/s.
 """
 
 from __future__ import annotations
 
 import numpy as np
+from numba import njit, prange
 
 from ..neighbours import PairList
-from ..operators import gradient
+from ..operators import _correction_matrices, gradient
 
 
 def shifting_displacement(vol, pairs: PairList, free: np.ndarray, diffusion: float, spacing: float,
@@ -31,3 +35,37 @@ def shifting_displacement(vol, pairs: PairList, free: np.ndarray, diffusion: flo
     limit = max_fraction * spacing
     scale = np.where(length > limit, limit / np.maximum(length, 1e-300), 1.0)
     return dx * scale[:, None]
+
+
+@njit(cache=True, parallel=True)
+def _taylor(v, dx, vol, indptr, j, sign, xij, r, dwdr, corr):
+    n, dim = v.shape
+    out = v.copy()
+    for i in prange(n):
+        g = np.zeros((dim, dim))  # g[c, a] = sum_j V_j (v_j - v_i)_c (grad_i W_ij)_a
+        for k in range(indptr[i], indptr[i + 1]):
+            if r[k] <= 0.0:
+                continue
+            f = vol[j[k]] * dwdr[k] / r[k]
+            for c in range(dim):
+                dv = v[j[k], c] * sign[k, c] - v[i, c]
+                for a in range(dim):
+                    g[c, a] += f * dv * xij[k, a]
+        for c in range(dim):
+            s = 0.0
+            for a in range(dim):
+                ga = 0.0
+                for b in range(dim):
+                    ga += corr[i, a, b] * g[c, b]
+                s += ga * dx[i, a]
+            out[i, c] += s
+    return out
+
+
+def shifted_velocity(v, dx, vol, pairs: PairList) -> np.ndarray:
+    """The velocities (N, dim) [m/s] at the shifted positions: ``v_i + (dx_i . grad) v_i`` (module
+    docstring) for shifts ``dx`` (N, dim) [m]; mirror ghosts flip their components."""
+    vol = np.asarray(vol, float)
+    corr = _correction_matrices(vol, pairs.indptr, pairs.j, pairs.xij, pairs.r, pairs.dwdr)
+    return _taylor(np.asarray(v, float), np.asarray(dx, float), vol, pairs.indptr, pairs.j, pairs.sign,
+                   pairs.xij, pairs.r, pairs.dwdr, corr)
