@@ -549,6 +549,7 @@ def test_the_3d_droplet_projects_matrix_free_to_the_solver_tolerance(monkeypatch
     assert smooth.uses_matrix_free(2176, 3) and not smooth.uses_matrix_free(2176, 2)
     assert not smooth.uses_matrix_free(2176, 3, symmetric=False) and not smooth.uses_matrix_free(1000, 3)
     assert smooth.uses_matrix_free(100_000, 3)  # faster than the assembled multigrid at 30k (3.5 against 8.0 s a step)
+    assert smooth.uses_matrix_free(64_000, 2) and not smooth.uses_matrix_free(4_999, 2)  # 2-D: above the direct solve
     rough = projected(lambda x: 1e-3 * np.random.default_rng(2).normal(size=x.shape))
     assert rough.used.startswith("amg")
     # a preconditioner that is no use (a diagonal with a zero)

@@ -121,7 +121,10 @@ def enclosed_system(A: sp.csr_matrix, b: np.ndarray, free: np.ndarray) -> tuple[
     return (A + sp.identity(A.shape[0], format="csr") * (1e-12 * A.diagonal().max())).tocsr(), b
 
 
-MATRIX_FREE_MAXITER = 200  # 46-91 on 3-D droplets of 4k to 100k particles
+#: Iterations of the matrix-free solve before it falls back to the assembled matrix, per dimension:
+#: 46-91 on 3-D droplets of 4k to 100k particles, 69-110 on 2-D droplets of 4k to 256k after their
+#: first steps (up to 224 in the first steps at 256k, where the fallback would cost twice as much).
+MATRIX_FREE_MAXITER = {2: 400, 3: 200}
 BAND_MAX_ENTRIES = 50_000_000  # the band's storage, (width + 1) * rows doubles: at most 400 MB
 
 
@@ -141,6 +144,7 @@ class PressureSolver:
     non-symmetric one at most ``direct_limit`` unknowns): exact to round-off, and the path of
     every validated 2-D result (the band's factor on the 2-D droplet: 2.7 ms at 1k particles
     against 8.6 ms for the sweep to ``tol`` 3e-3, equal at 4k, benchmarks/README.md); above that the
+    exact PPE of a droplet is solved without its matrix (``matrix_free``, below), and an assembled one by the
     sweep for a symmetric 2-D system (no setup, and the multigrid's coarse levels barely cut the
     iterations: on the 64k droplet 42 iterations at 25 ms against 20 at 91 ms and a 0.5 s setup)
     and AMG otherwise (a 3-D droplet needs 10-11 of its iterations).
@@ -151,39 +155,41 @@ class PressureSolver:
     particles (benchmarks/scaling.py).  The multigrid hierarchy is built on the matrix without
     its entries below ``drop`` of the diagonal (:func:`drop_weak_entries`); if that
     preconditioner is indefinite or the iteration stalls, the solve is repeated with the
-    hierarchy of the whole matrix.  ``"matrix-free"`` (and ``"auto"`` for symmetric 3-D systems
-    of ``matrix_free`` = (low, high) unknowns): :meth:`solve_operator`, CG on the operator's
+    hierarchy of the whole matrix.  ``"matrix-free"`` (and ``"auto"`` for symmetric systems of at
+    least ``matrix_free[dim]`` unknowns): :meth:`solve_operator`, CG on the operator's
     product (:class:`~dropsph.physics.exact_operator.ExactOperator`) without assembling it, Jacobi-preconditioned; the caller
     decides with :meth:`uses_matrix_free` before assembling.  ``iterations``, ``residual`` and the
     path ``used`` of the last solve are kept.
     """
 
     def __init__(self, tol: float = 1e-8, maxiter: int = 1000, method: str = "auto", direct_limit: int = 30000,
-                 direct_nonzeros: int = 400_000, drop: float = 0.005, matrix_free: tuple[int, float] = (1500, float("inf")),
+                 direct_nonzeros: int = 400_000, drop: float = 0.005, matrix_free: dict | None = None,
                  sgs_drop: float = 0.05):
         if method not in ("auto", "direct", "amg", "sgs", "matrix-free"):
             raise ValueError(f"PPE solver method must be 'auto', 'direct', 'amg', 'sgs' or 'matrix-free', got {method!r}")
         self.tol, self.maxiter, self.method, self.direct_limit = tol, maxiter, method, direct_limit
-        self.direct_nonzeros, self.drop, self.matrix_free, self.sgs_drop = direct_nonzeros, drop, matrix_free, sgs_drop
+        self.direct_nonzeros, self.drop, self.sgs_drop = direct_nonzeros, drop, sgs_drop
+        self.matrix_free = {2: 5000, 3: 1500} if matrix_free is None else dict(matrix_free)
         self.iterations, self.residual, self.used = 0, 0.0, ""
 
     def uses_matrix_free(self, n: int, dim: int, symmetric: bool = True) -> bool:
         """Whether the exact PPE of ``n`` unknowns in ``dim`` dimensions is solved without its
-        matrix (:meth:`solve_operator`): ``"matrix-free"``, or ``"auto"`` for a symmetric 3-D
-        system of ``matrix_free[0]`` to ``matrix_free[1]`` unknowns (by default from 1,500 up),
-        where assembling the operator (about 430-600 non-zeros per row) and its multigrid cost
-        more than Jacobi-preconditioned CG on it: a step of the 3-D droplet of 30k particles 3.5 s
-        against 8.0 s, 91 iterations against 15; at 100k 11.2 s, 82 iterations
-        (benchmarks/scaling.py)."""
+        matrix (:meth:`solve_operator`): ``"matrix-free"``, or ``"auto"`` for a symmetric system of
+        at least ``matrix_free[dim]`` unknowns (by default 1,500 in 3-D, 5,000 in 2-D, just above where
+        the direct solve's matrix reaches ``direct_nonzeros``), where assembling the operator (about
+        430-600 non-zeros per row in 3-D, 100 in 2-D) costs more than Jacobi-preconditioned CG on it:
+        a step of the 3-D droplet of 30k particles 3.5 s against 8.0 s with the multigrid, 91
+        iterations against 15; of the 2-D droplet of 64k 0.96-1.31 s against 1.07-1.25 s with the
+        sweep (medians of three alternating runs 0.98 and 1.09 s), 110 iterations against 41, and
+        of 256k 4.8 s against 8.2 s (benchmarks/scaling.py)."""
         if self.method != "auto":
             return self.method == "matrix-free" and symmetric
-        lo, hi = self.matrix_free
-        return symmetric and dim == 3 and lo <= n <= hi
+        return symmetric and n >= self.matrix_free.get(dim, float("inf"))
 
     def solve_operator(self, op, b: np.ndarray, x0: np.ndarray | None = None) -> np.ndarray | None:
         """``A x = b`` for the symmetric exact PPE given as its product (``op``): conjugate
         gradients preconditioned by ``A``'s diagonal, warm started, to the relative residual
-        ``tol`` within :data:`MATRIX_FREE_MAXITER` iterations (the cost of about one assembly and
+        ``tol`` within :data:`MATRIX_FREE_MAXITER` iterations of its dimension (the cost of about one assembly and
         multigrid solve; a rough right-hand side, white noise, needs more); None if it does not get
         there (the caller assembles the matrix)."""
         nb = np.linalg.norm(b)
@@ -194,7 +200,7 @@ class PressureSolver:
         M = spla.LinearOperator(op.shape, matvec=lambda r: r / d, dtype=float)
         res: list[float] = []
         x, _ = pyamg.krylov.cg(A, b, x0=None if x0 is None else np.asarray(x0, float).copy(), tol=self.tol,
-                               maxiter=min(self.maxiter, MATRIX_FREE_MAXITER), M=M, residuals=res)
+                               maxiter=min(self.maxiter, MATRIX_FREE_MAXITER[op.pairs.dim]), M=M, residuals=res)
         residual = float(np.linalg.norm(b - op.matvec(x)) / nb) if nb > 0 else 0.0
         if not np.isfinite(residual) or residual > 1.01 * self.tol:
             return None
