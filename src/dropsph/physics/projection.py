@@ -144,7 +144,7 @@ class PressureSolver:
     non-symmetric one at most ``direct_limit`` unknowns): exact to round-off, and the path of
     every validated 2-D result (the band's factor on the 2-D droplet: 2.7 ms at 1k particles
     against 8.6 ms for the sweep to ``tol`` 3e-3, equal at 4k, benchmarks/README.md); above that the
-    exact PPE of a droplet is solved without its matrix (``matrix_free``, below), and an assembled one by the
+    exact PPE of a droplet is solved without its matrix (``matrix_free_from``, below), and an assembled one by the
     sweep for a symmetric 2-D system (no setup, and the multigrid's coarse levels barely cut the
     iterations: on the 64k droplet 42 iterations at 25 ms against 20 at 91 ms and a 0.5 s setup)
     and AMG otherwise (a 3-D droplet needs 10-11 of its iterations).
@@ -156,26 +156,28 @@ class PressureSolver:
     its entries below ``drop`` of the diagonal (:func:`drop_weak_entries`); if that
     preconditioner is indefinite or the iteration stalls, the solve is repeated with the
     hierarchy of the whole matrix.  ``"matrix-free"`` (and ``"auto"`` for symmetric systems of at
-    least ``matrix_free[dim]`` unknowns): :meth:`solve_operator`, CG on the operator's
+    least ``matrix_free_from`` unknowns): :meth:`solve_operator`, CG on the operator's
     product (:class:`~dropsph.physics.exact_operator.ExactOperator`) without assembling it, Jacobi-preconditioned; the caller
     decides with :meth:`uses_matrix_free` before assembling.  ``iterations``, ``residual`` and the
     path ``used`` of the last solve are kept.
     """
 
+    matrix_free_from = (5000, 1500)  # the default, also for a solver read from a checkpoint written without it
+
     def __init__(self, tol: float = 1e-8, maxiter: int = 1000, method: str = "auto", direct_limit: int = 30000,
-                 direct_nonzeros: int = 400_000, drop: float = 0.005, matrix_free: dict | None = None,
+                 direct_nonzeros: int = 400_000, drop: float = 0.005, matrix_free_from: tuple[int, int] = (5000, 1500),
                  sgs_drop: float = 0.05):
         if method not in ("auto", "direct", "amg", "sgs", "matrix-free"):
             raise ValueError(f"PPE solver method must be 'auto', 'direct', 'amg', 'sgs' or 'matrix-free', got {method!r}")
         self.tol, self.maxiter, self.method, self.direct_limit = tol, maxiter, method, direct_limit
         self.direct_nonzeros, self.drop, self.sgs_drop = direct_nonzeros, drop, sgs_drop
-        self.matrix_free = {2: 5000, 3: 1500} if matrix_free is None else dict(matrix_free)
+        self.matrix_free_from = tuple(matrix_free_from)  # lowest unknowns in 2-D, 3-D
         self.iterations, self.residual, self.used = 0, 0.0, ""
 
     def uses_matrix_free(self, n: int, dim: int, symmetric: bool = True) -> bool:
         """Whether the exact PPE of ``n`` unknowns in ``dim`` dimensions is solved without its
         matrix (:meth:`solve_operator`): ``"matrix-free"``, or ``"auto"`` for a symmetric system of
-        at least ``matrix_free[dim]`` unknowns (by default 1,500 in 3-D, 5,000 in 2-D, just above where
+        at least ``matrix_free_from[dim - 2]`` unknowns (by default 5,000 in 2-D, 1,500 in 3-D, just above where
         the direct solve's matrix reaches ``direct_nonzeros``), where assembling the operator (about
         430-600 non-zeros per row in 3-D, 100 in 2-D) costs more than Jacobi-preconditioned CG on it:
         a step of the 3-D droplet of 30k particles 3.5 s against 8.0 s with the multigrid, 91
@@ -184,7 +186,7 @@ class PressureSolver:
         of 256k 4.8 s against 8.2 s (benchmarks/scaling.py)."""
         if self.method != "auto":
             return self.method == "matrix-free" and symmetric
-        return symmetric and n >= self.matrix_free.get(dim, float("inf"))
+        return symmetric and dim in (2, 3) and n >= self.matrix_free_from[dim - 2]
 
     def solve_operator(self, op, b: np.ndarray, x0: np.ndarray | None = None) -> np.ndarray | None:
         """``A x = b`` for the symmetric exact PPE given as its product (``op``): conjugate
