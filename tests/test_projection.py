@@ -401,7 +401,8 @@ def taylor_green(n, nu=1e-6, re=100.0):
     return Particles.from_arrays(x, Phase.LIQUID, L0, 300.0, RHO, velocity=v), L, k
 
 
-@pytest.mark.parametrize("n, method", [pytest.param(64, "auto", marks=pytest.mark.validation), (64, "sgs"), (32, "auto"), (32, "amg")])
+@pytest.mark.parametrize("n, method", [pytest.param(64, "auto", marks=pytest.mark.validation),
+                                       pytest.param(64, "sgs", marks=pytest.mark.validation), (32, "auto"), (32, "amg")])
 def test_taylor_green_vortex_decays_at_the_exact_rate(n, method):
     """Periodic Taylor-Green vortex (Re = 100): the kinetic energy decays as exp(-4 nu k^2 t).  The
     liquid fills its periodic cell (``free_surface=False``), so it is projected as enclosed (Shao &
