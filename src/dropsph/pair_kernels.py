@@ -20,6 +20,22 @@ def einsum_dot(a0, a1, a2, b0, b1, b2, three):
     return a0 * b0 + a1 * b1
 
 
+@njit(cache=True, inline="always")
+def vector_difference_sums(f, i, vol, indptr, j, sign, xij, r, dwdr):
+    """``raw[a, b] = sum_j V_j (f_j,a - f_i,a) (grad_i W_ij)_b`` (3, 3) for particle ``i`` of a
+    vector field ``f`` (N, dim), mirror ghosts' components flipped by ``sign``: the difference-form
+    gradient of each component, before the kernel correction; each pair's factor computed once."""
+    dim = xij.shape[1]
+    raw = np.zeros((3, 3))
+    for k in range(indptr[i], indptr[i + 1]):
+        fac = vol[j[k]] * dwdr[k] / (r[k] if r[k] > 0 else np.inf)
+        for a in range(dim):
+            diff = (f[j[k], a] * sign[k, a] - f[i, a]) * fac
+            for b in range(dim):
+                raw[a, b] += diff * xij[k, b]
+    return raw
+
+
 @njit(cache=True, parallel=True)
 def _pair_geometry(x, xall, indptr, jext, h, dim, xij, r, w, dwdr, source, sign_all, j_out, sign_out, i_out, signs,
                    sources):

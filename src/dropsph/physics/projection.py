@@ -125,6 +125,7 @@ def enclosed_system(A: sp.csr_matrix, b: np.ndarray, free: np.ndarray) -> tuple[
 #: 46-91 on 3-D droplets of 4k to 100k particles, 69-110 on 2-D droplets of 4k to 256k after their
 #: first steps (up to 224 in the first steps at 256k, where the fallback would cost twice as much).
 MATRIX_FREE_MAXITER = {2: 400, 3: 200}
+MATRIX_FREE_FROM = (5000, 1500)  # the unknowns from which ``auto`` solves the exact PPE without its matrix, 2-D and 3-D
 BAND_MAX_ENTRIES = 50_000_000  # the band's storage, (width + 1) * rows doubles: at most 400 MB
 
 
@@ -162,10 +163,10 @@ class PressureSolver:
     path ``used`` of the last solve are kept.
     """
 
-    matrix_free_from = (5000, 1500)  # the default, also for a solver read from a checkpoint written without it
+    matrix_free_from = MATRIX_FREE_FROM  # also for a solver read from a checkpoint written without it
 
     def __init__(self, tol: float = 1e-8, maxiter: int = 1000, method: str = "auto", direct_limit: int = 30000,
-                 direct_nonzeros: int = 400_000, drop: float = 0.005, matrix_free_from: tuple[int, int] = (5000, 1500),
+                 direct_nonzeros: int = 400_000, drop: float = 0.005, matrix_free_from: tuple[int, int] = MATRIX_FREE_FROM,
                  sgs_drop: float = 0.05):
         if method not in ("auto", "direct", "amg", "sgs", "matrix-free"):
             raise ValueError(f"PPE solver method must be 'auto', 'direct', 'amg', 'sgs' or 'matrix-free', got {method!r}")

@@ -20,6 +20,7 @@ from numba import njit, prange
 
 from ..neighbours import PairList
 from ..operators import _correction_matrices, gradient
+from ..pair_kernels import vector_difference_sums
 
 
 def shifting_displacement(vol, pairs: PairList, free: np.ndarray, diffusion: float, spacing: float,
@@ -42,15 +43,7 @@ def _taylor(v, dx, vol, indptr, j, sign, xij, r, dwdr, corr):
     n, dim = v.shape
     out = v.copy()
     for i in prange(n):
-        g = np.zeros((dim, dim))  # g[c, a] = sum_j V_j (v_j - v_i)_c (grad_i W_ij)_a
-        for k in range(indptr[i], indptr[i + 1]):
-            if r[k] <= 0.0:
-                continue
-            f = vol[j[k]] * dwdr[k] / r[k]
-            for c in range(dim):
-                dv = v[j[k], c] * sign[k, c] - v[i, c]
-                for a in range(dim):
-                    g[c, a] += f * dv * xij[k, a]
+        g = vector_difference_sums(v, i, vol, indptr, j, sign, xij, r, dwdr)  # g[c, b]: d v_c / d x_b, uncorrected
         for c in range(dim):
             s = 0.0
             for a in range(dim):

@@ -48,7 +48,7 @@ from ..kernels import _w, cubic_spline, smoothing_length
 from ..lattice import box
 from ..neighbours import Boundaries, PairList, build_pairs, connected_groups, within_reach
 from ..operators import _correction_matrices, colour_gradient, kernel_sum
-from ..pair_kernels import einsum_dot
+from ..pair_kernels import einsum_dot, vector_difference_sums
 from .projection import divergence_of_position
 
 BAND_THRESHOLD = 0.1  # |grad c| * h above which a particle belongs to the surface band
@@ -174,17 +174,11 @@ def _curvature_signed(x, grad_c, vol, h, pairs, active):
 def _corrected_divergence(normal, vol, corr, indptr, j, sign, xij, r, dwdr, div):
     """``div_i = sum_a sum_b L_i[a, b] sum_j V_j (n_j,a - n_i,a) (grad_i W_ij)_b`` (the corrected
     gradient of each component), each sum in the order of the array expressions it replaces (einsum
-    sums three terms as ``(t0 + t2) + t1``), so the same numbers; each pair's factor computed once."""
+    sums three terms as ``(t0 + t2) + t1``), so the same numbers."""
     dim = xij.shape[1]
     three = dim == 3
     for i in prange(indptr.size - 1):
-        raw = np.zeros((3, 3))  # raw[a, b] = sum_j V_j (n_j,a - n_i,a) (grad_i W_ij)_b
-        for k in range(indptr[i], indptr[i + 1]):
-            fac = vol[j[k]] * dwdr[k] / (r[k] if r[k] > 0 else np.inf)
-            for a in range(dim):
-                diff = (normal[j[k], a] * sign[k, a] - normal[i, a]) * fac
-                for b in range(dim):
-                    raw[a, b] += diff * xij[k, b]
+        raw = vector_difference_sums(normal, i, vol, indptr, j, sign, xij, r, dwdr)
         total = 0.0
         for a in range(dim):
             term = einsum_dot(corr[i, a, 0], corr[i, a, 1], corr[i, a, 2] if three else 0.0,
