@@ -71,12 +71,15 @@ def closed_body_volume(p):
 
 
 @pytest.mark.parametrize("steps, shifting, method", [(300, 0.0, "auto"), (300, 2.0, "auto"), (300, 0.0, "amg"), (300, 0.0, "sgs"),
+                                                     (300, 0.0, "matrix-free"),
                                                      pytest.param(10_000, 0.0, "auto", marks=pytest.mark.validation),
                                                      pytest.param(10_000, 0.0, "amg", marks=pytest.mark.validation),
-                                                     pytest.param(10_000, 0.0, "sgs", marks=pytest.mark.validation)])
+                                                     pytest.param(10_000, 0.0, "sgs", marks=pytest.mark.validation),
+                                                     pytest.param(10_000, 0.0, "matrix-free", marks=pytest.mark.validation)])
 def test_closed_liquid_body_keeps_its_volume(steps, shifting, method):
     """Within 1 % of its volume, with the direct solve (``auto`` at this size) and with the
-    iterative one at its default tolerance."""
+    iterative ones at their default tolerance (the matrix-free CG with its single-precision
+    product, as on droplets above ``PressureSolver.matrix_free_from``)."""
     p = patch(n=12)
     p.v = swirl(p.x, n=12, amplitude=2e-3)
     v0 = closed_body_volume(p)
@@ -85,6 +88,7 @@ def test_closed_liquid_body_keeps_its_volume(steps, shifting, method):
     solver = FlowSolver(p, models)
     for _ in range(steps):
         solver.step(2e-4)
+        assert models.solver.used == ("direct" if method == "auto" else method)
     assert abs(closed_body_volume(p) / v0 - 1) < 0.01
     moved = np.max(np.linalg.norm(p.v, axis=1))
     assert moved > 0  # it did flow
@@ -269,9 +273,10 @@ def test_the_step_reuses_the_time_step_limits_accelerations_only_for_the_same_st
     assert not np.array_equal(kept.accelerations(pairs), a)
 
 
-@pytest.mark.parametrize("method", ["amg", "sgs"])
+@pytest.mark.parametrize("method", ["amg", "sgs", "matrix-free"])
 def test_iterative_projection_leaves_under_a_hundredth_of_the_predictor_divergence(rng, method):
-    """The iterative paths (AMG- and Gauss-Seidel-preconditioned CG) at their default tolerance
+    """The iterative paths (AMG-, Gauss-Seidel- and Jacobi-preconditioned CG, the last on the
+    single-precision matrix-free product) at their default tolerance
     (3e-3) on a 5 %-perturbed lattice: the divergence after the projection is below 1 % of the
     predictor's on every measure."""
     p = patch(noise=0.05, rng=rng)
@@ -494,9 +499,12 @@ def test_the_iterative_solve_is_repeatable_and_leaves_numpy_random_alone():
     assert solver.used == "amg" and np.array_equal(x1, x2)
 
 
-def test_the_matrix_free_exact_operator_equals_the_matrix():
+def test_the_matrix_free_exact_operator_equals_the_matrix(monkeypatch):
     """``ExactOperator``'s product and diagonal against the assembled ``V D G`` (2-D, 3-D, mirror
-    and periodic ghosts)."""
+    and periodic ghosts): with double-precision gradients its product is the matrix's to
+    round-off; with the single-precision ones it takes by default, it is the product of the matrix
+    assembled from those rounded gradients to round-off, and the double-precision matrix's within
+    1e-6 (relative, on the rows that are not free surface)."""
     from dropsph.neighbours import Boundaries
     from dropsph.physics.exact_operator import ExactOperator
 
@@ -516,10 +524,25 @@ def test_the_matrix_free_exact_operator_equals_the_matrix():
         rho = RHO * (1 + 0.1 * rng.random(n))
         free = free_surface(vol, pairs, 0.75)
         A, _, _ = exact_projection_matrix(vol, vol * rho, rho, pairs, free)
+        with monkeypatch.context() as m:  # the matrix of the single-precision gradients
+            rounded = pairs.gradients().astype(np.float32).astype(float)
+            m.setattr(pairs, "gradients", lambda: rounded)
+            A32, _, _ = exact_projection_matrix(vol, vol * rho, rho, pairs, free)
+        interior = ~free
+
+        def err(y, ref):
+            return np.abs(y - ref)[interior].max() / np.abs(ref)[interior].max()
+
         op = ExactOperator(vol, vol * rho, rho, pairs, free)
+        with monkeypatch.context() as m:
+            m.setattr(ExactOperator, "gradient_dtype", np.float64)
+            op64 = ExactOperator(vol, vol * rho, rho, pairs, free)
         for _ in range(3):
             q = rng.normal(size=n)
-            assert np.abs(op.matvec(q) - A @ q).max() <= 1e-12 * np.abs(A @ q).max()
+            assert err(op64.matvec(q), A @ q) < 1e-12
+            assert err(op.matvec(q), A32 @ q) < 1e-12
+            assert 0 < err(op.matvec(q), A @ q) < 1e-6
+            assert np.array_equal(op.matvec(q)[free], q[free])
         d = op.diagonal()
         assert np.all(d > 0)
         if not b.mirror:  # exact from each particle's own pairs; with mirror ghosts a preconditioner

@@ -15,48 +15,61 @@ from ..pair_kernels import einsum_dot
 
 
 @njit(cache=True, parallel=True)
-def _exact_apply(qm, indptr, j, sign, mirrored, grad, g, out):
-    """``out = V D (G q)`` for 2-D or 3-D pairs.  Per particle ``qm`` (N, 2) holds ``q / rho^2``
-    and the mass, and ``g`` (N, dim + 1) takes ``G q`` beside the volume in its last column, so
-    that each neighbour's numbers are one read (the passes are bound by the reads of the pairs
-    and of their neighbours' numbers).  Scalar accumulators; mirror signs only where the pair
-    list has mirror ghosts."""
+def _row_sums(wg, wd, indptr, j, grad, out_g, out_d):
+    """``out_g[i] = sum_j wg_j grad_i W_ij`` and ``out_d[i] = sum_j wd_j grad_i W_ij`` (N, dim)."""
+    dim = grad.shape[1]
+    for i in prange(indptr.size - 1):
+        for a in range(dim):
+            out_g[i, a] = 0.0
+            out_d[i, a] = 0.0
+        for k in range(indptr[i], indptr[i + 1]):
+            jj = j[k]
+            for a in range(dim):
+                out_g[i, a] += wg[jj] * grad[k, a]
+                out_d[i, a] += wd[jj] * grad[k, a]
+
+
+@njit(cache=True, parallel=True)
+def _exact_apply(q, mq, sm, sv, vol, indptr, j, grad, sgrad, g, vg, out):
+    """``out = V D (G q)`` for 2-D or 3-D pairs, each sum split into a pass over the pairs and a
+    per-particle term: ``(G q)_l = -(q_l sm_l + sum_j m_j q_j g_lj)`` with ``sm_l = sum_j m_j
+    g_lj``, and ``(D u)_i = sum_l V_l u_l . g_il - u_i . sv_i`` with ``sv_i = sum_l V_l g_il``
+    (``g_ij = grad_i W_ij``; ``q`` is ``p / rho^2``, ``mq = m q``).  So each pair costs one read of
+    its neighbour's numbers and its gradient, which are single precision (``grad``, and
+    ``sgrad`` with mirror ghosts' signs for the divergence): the passes are bound by the reads of
+    the pairs."""
     n = indptr.size - 1
     three = grad.shape[1] == 3
-    last = grad.shape[1]
     for l in prange(n):  # G q: eq 19's gradient (-grad q / rho), as pressure_acceleration
-        ql = qm[l, 0]
         s0 = 0.0
         s1 = 0.0
         s2 = 0.0
         for k in range(indptr[l], indptr[l + 1]):
-            jj = j[k]
-            c = -qm[jj, 1] * (ql + qm[jj, 0])
+            c = mq[j[k]]
             s0 += c * grad[k, 0]
             s1 += c * grad[k, 1]
             if three:
                 s2 += c * grad[k, 2]
-        g[l, 0] = s0
-        g[l, 1] = s1
+        ql, vl = q[l], vol[l]
+        g0 = -(ql * sm[l, 0] + s0)
+        g1 = -(ql * sm[l, 1] + s1)
+        g[l, 0], g[l, 1] = g0, g1
+        vg[l, 0], vg[l, 1] = vl * g0, vl * g1
         if three:
-            g[l, 2] = s2
+            g2 = -(ql * sm[l, 2] + s2)
+            g[l, 2], vg[l, 2] = g2, vl * g2
     for i in prange(n):  # V D (G q): the divergence, as divergence()
-        g0 = g[i, 0]
-        g1 = g[i, 1]
-        g2 = g[i, 2] if three else 0.0
         acc = 0.0
         for k in range(indptr[i], indptr[i + 1]):
             l = j[k]
-            if mirrored:
-                t = (g[l, 0] * sign[k, 0] - g0) * grad[k, 0] + (g[l, 1] * sign[k, 1] - g1) * grad[k, 1]
-                if three:
-                    t += (g[l, 2] * sign[k, 2] - g2) * grad[k, 2]
-            else:
-                t = (g[l, 0] - g0) * grad[k, 0] + (g[l, 1] - g1) * grad[k, 1]
-                if three:
-                    t += (g[l, 2] - g2) * grad[k, 2]
-            acc += g[l, last] * t
-        out[i] = g[i, last] * acc
+            t = vg[l, 0] * sgrad[k, 0] + vg[l, 1] * sgrad[k, 1]
+            if three:
+                t += vg[l, 2] * sgrad[k, 2]
+            acc += t
+        own = g[i, 0] * sv[i, 0] + g[i, 1] * sv[i, 1]
+        if three:
+            own += g[i, 2] * sv[i, 2]
+        out[i] = vol[i] * (acc - own)
 
 
 @njit(cache=True, parallel=True)
@@ -89,34 +102,41 @@ class ExactOperator:
     """The symmetric exact PPE ``A = V D G`` of :func:`~dropsph.physics.exact_operator.exact_projection_matrix`
     as a product ``A q`` of two passes over the pairs (eq 19's gradient, then the divergence)
     instead of its matrix: free-surface rows are the identity and their columns drop out (``q = 0``
-    there).  Equal to the assembled matrix's product to round-off (tests)."""
+    there).  The product takes the pairs' kernel gradients in single precision (half the bytes
+    of a pass; ``A`` stays symmetric, since a rounded ``g_ji`` is still ``-g_ij``): it equals the
+    assembled matrix's product to about 1e-7 relative, far below the solve's tolerance (tests);
+    :meth:`diagonal` is that of the double-precision matrix."""
+
+    #: precision of the pairs' gradients in the product (float64: the matrix's product to round-off)
+    gradient_dtype = np.float32
 
     def __init__(self, vol, m, rho, pairs: PairList, free: np.ndarray):
         self.vol, self.m = np.asarray(vol, float), np.asarray(m, float)
         self.irho2 = 1.0 / np.asarray(rho, float) ** 2
         self.pairs, self.free = pairs, np.asarray(free, bool)
-        self.grad = np.ascontiguousarray(pairs.gradients())
-        self.sign, self.mirrored = pairs.sign, pairs.mirrored
         self.shape = (pairs.n, pairs.n)
         self._j = pairs.j.astype(np.int32) if pairs.n < np.iinfo(np.int32).max else pairs.j
-        self._qm = np.empty((pairs.n, 2))
-        self._qm[:, 1] = self.m
-        self._g = np.empty((pairs.n, pairs.dim + 1))
-        self._g[:, -1] = self.vol
+        grad = pairs.gradients()
+        self._diagonal = np.empty(pairs.n)
+        _exact_diagonal(self.vol, self.m, self.irho2, pairs.indptr, pairs.j, grad, self.free, self._diagonal)
+        self._grad = np.ascontiguousarray(grad, dtype=self.gradient_dtype)
+        self._sgrad = np.ascontiguousarray(self._grad * pairs.sign, dtype=self.gradient_dtype) if pairs.mirrored else self._grad
+        dim = pairs.dim
+        self._sm, self._sv = np.empty((pairs.n, dim)), np.empty((pairs.n, dim))
+        _row_sums(self.m, self.vol, pairs.indptr, self._j, self._grad, self._sm, self._sv)
+        self._g, self._vg = np.empty((pairs.n, dim)), np.empty((pairs.n, dim))
 
     def matvec(self, x) -> np.ndarray:
         x = np.asarray(x, float).reshape(-1)
-        q = np.where(self.free, 0.0, x)
+        q = np.where(self.free, 0.0, x) * self.irho2
         out = np.empty(self.shape[0])
-        self._qm[:, 0] = q * self.irho2
-        _exact_apply(self._qm, self.pairs.indptr, self._j, self.sign, self.mirrored, self.grad, self._g, out)
+        _exact_apply(q, self.m * q, self._sm, self._sv, self.vol, self.pairs.indptr, self._j, self._grad, self._sgrad,
+                     self._g, self._vg, out)
         return np.where(self.free, x, out)
 
     def diagonal(self) -> np.ndarray:
         """``A_ii`` from each particle's own pairs, ``V_i/rho_i^2 (m_i sum_j V_j |g_ij|^2 +
         (sum_j V_j g_ij) . (sum_j m_j g_ij))`` with ``g_ij = grad_i W_ij`` (exact without mirror
         ghosts; a preconditioner in any case); 1 on free-surface rows; one compiled pass
-        (:func:`_exact_diagonal`)."""
-        out = np.empty(self.shape[0])
-        _exact_diagonal(self.vol, self.m, self.irho2, self.pairs.indptr, self.pairs.j, self.grad, self.free, out)
-        return out
+        (:func:`_exact_diagonal`), with the double-precision gradients."""
+        return self._diagonal.copy()

@@ -201,13 +201,18 @@ class PressureSolver:
         if not np.all(d > 0):
             return None
         M = spla.LinearOperator(op.shape, matvec=lambda r: r / d, dtype=float)
-        res: list[float] = []
-        x, _ = pyamg.krylov.cg(A, b, x0=None if x0 is None else np.asarray(x0, float).copy(), tol=self.tol,
-                               maxiter=min(self.maxiter, MATRIX_FREE_MAXITER[op.pairs.dim]), M=M, residuals=res)
+        count = [0]
+
+        def counted(_xk) -> None:
+            count[0] += 1
+
+        # scipy's CG: one product an iteration (pyamg's recomputes the residual every 8th)
+        x, _ = spla.cg(A, b, x0=None if x0 is None else np.asarray(x0, float).copy(), rtol=self.tol,
+                       maxiter=min(self.maxiter, MATRIX_FREE_MAXITER[op.pairs.dim]), M=M, callback=counted)
         residual = float(np.linalg.norm(b - op.matvec(x)) / nb) if nb > 0 else 0.0
         if not np.isfinite(residual) or residual > 1.01 * self.tol:
             return None
-        self.iterations, self.residual, self.used = len(res) - 1, residual, "matrix-free"
+        self.iterations, self.residual, self.used = count[0], residual, "matrix-free"
         return x
 
     def uses_direct(self, A: sp.spmatrix, symmetric: bool = True) -> bool:
