@@ -73,21 +73,25 @@ def _exact_apply(q, mq, sm, sv, vol, indptr, j, grad, sgrad, g, vg, out):
 
 
 @njit(cache=True, parallel=True)
-def _exact_diagonal(vol, m, irho2, indptr, j, grad, free, out):
-    """The diagonal of :meth:`ExactOperator.diagonal` in one pass over each particle's pairs."""
+def _exact_diagonal(vol, m, irho2, indptr, j, xij, r, dwdr, free, out, grad_out):
+    """The diagonal of :meth:`ExactOperator.diagonal` in one pass over each particle's pairs,
+    from the gradients ``x_ij dW/dr / r`` (as :meth:`~dropsph.neighbours.PairList.gradients`),
+    which it also writes to ``grad_out`` in that array's precision."""
     n = indptr.size - 1
-    three = grad.shape[1] == 3
+    three = xij.shape[1] == 3
     for i in prange(n):
-        if free[i]:
-            out[i] = 1.0
-            continue
         s1 = 0.0
         v0 = v1 = v2 = m0 = m1 = m2 = 0.0
         for k in range(indptr[i], indptr[i + 1]):
             jj = j[k]
-            g0 = grad[k, 0]
-            g1 = grad[k, 1]
-            g2 = grad[k, 2] if three else 0.0
+            f = dwdr[k] / r[k] if r[k] > 0 else 0.0
+            g0 = xij[k, 0] * f
+            g1 = xij[k, 1] * f
+            g2 = xij[k, 2] * f if three else 0.0
+            grad_out[k, 0] = g0
+            grad_out[k, 1] = g1
+            if three:
+                grad_out[k, 2] = g2
             s1 += vol[jj] * einsum_dot(g0, g1, g2, g0, g1, g2, three)
             v0 += vol[jj] * g0
             v1 += vol[jj] * g1
@@ -95,7 +99,10 @@ def _exact_diagonal(vol, m, irho2, indptr, j, grad, free, out):
             m0 += m[jj] * g0
             m1 += m[jj] * g1
             m2 += m[jj] * g2
-        out[i] = vol[i] * irho2[i] * (m[i] * s1 + einsum_dot(v0, v1, v2, m0, m1, m2, three))
+        if free[i]:
+            out[i] = 1.0
+        else:
+            out[i] = vol[i] * irho2[i] * (m[i] * s1 + einsum_dot(v0, v1, v2, m0, m1, m2, three))
 
 
 class ExactOperator:
@@ -116,10 +123,10 @@ class ExactOperator:
         self.pairs, self.free = pairs, np.asarray(free, bool)
         self.shape = (pairs.n, pairs.n)
         self._j = pairs.j.astype(np.int32) if pairs.n < np.iinfo(np.int32).max else pairs.j
-        grad = pairs.gradients()
         self._diagonal = np.empty(pairs.n)
-        _exact_diagonal(self.vol, self.m, self.irho2, pairs.indptr, pairs.j, grad, self.free, self._diagonal)
-        self._grad = np.ascontiguousarray(grad, dtype=self.gradient_dtype)
+        self._grad = np.empty((pairs.j.size, pairs.dim), self.gradient_dtype)
+        _exact_diagonal(self.vol, self.m, self.irho2, pairs.indptr, pairs.j, pairs.xij, pairs.r, pairs.dwdr, self.free,
+                        self._diagonal, self._grad)
         self._sgrad = np.ascontiguousarray(self._grad * pairs.sign, dtype=self.gradient_dtype) if pairs.mirrored else self._grad
         dim = pairs.dim
         self._sm, self._sv = np.empty((pairs.n, dim)), np.empty((pairs.n, dim))
