@@ -91,9 +91,9 @@ def assert_same_pairs(a, b):
     (3, Boundaries(mirror=((0, 0.0), (1, 0.0)), periodic=((2, 0.0, 1.0),))),
 ])
 def test_verlet_list_equals_the_cell_search_at_every_call(dim, boundaries, rng):
-    """Particles drift (mirror planes kept, periodic ones wrapped) and some are removed as by
-    evaporation: every list the Verlet list gives equals the fresh search's, field by field
-    and in order, and it searched less often than it was asked."""
+    """Particles drift (mirror planes kept, periodic ones wrapped), some are removed as by
+    evaporation and some are created: every list the Verlet list gives equals the fresh
+    search's, field by field and in order, and it searched less often than it was asked."""
     from dropsph.verlet import VerletList
 
     n, h = (800, 0.03) if dim == 2 else (1500, 0.06)
@@ -108,6 +108,9 @@ def test_verlet_list_equals_the_cell_search_at_every_call(dim, boundaries, rng):
             x[:, axis] = lo + np.mod(x[:, axis] - lo, hi - lo)
         if step % 7 == 3:
             active[rng.integers(0, n, 20)] = False
+        if step % 11 == 5:  # new particles at the end of the arrays
+            x = np.vstack([x, rng.uniform(0.4, 0.6, (10, dim))])
+            active = np.append(active, np.ones(10, bool))
         assert_same_pairs(verlet.pairs(x, active), build_pairs(x, h, boundaries, active=active))
         assert_same_pairs(verlet.pairs(x), build_pairs(x, h, boundaries))
     assert verlet.calls == 60 and 1 <= verlet.rebuilds < 30
