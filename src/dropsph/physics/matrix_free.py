@@ -15,21 +15,6 @@ from ..pair_kernels import einsum_dot
 
 
 @njit(cache=True, parallel=True)
-def _row_sums(wg, wd, indptr, j, grad, out_g, out_d):
-    """``out_g[i] = sum_j wg_j grad_i W_ij`` and ``out_d[i] = sum_j wd_j grad_i W_ij`` (N, dim)."""
-    dim = grad.shape[1]
-    for i in prange(indptr.size - 1):
-        for a in range(dim):
-            out_g[i, a] = 0.0
-            out_d[i, a] = 0.0
-        for k in range(indptr[i], indptr[i + 1]):
-            jj = j[k]
-            for a in range(dim):
-                out_g[i, a] += wg[jj] * grad[k, a]
-                out_d[i, a] += wd[jj] * grad[k, a]
-
-
-@njit(cache=True, parallel=True)
 def _exact_apply(q, mq, sm, sv, vol, indptr, j, grad, sgrad, g, vg, out):
     """``out = V D (G q)`` for 2-D or 3-D pairs, each sum split into a pass over the pairs and a
     per-particle term: ``(G q)_l = -(q_l sm_l + sum_j m_j q_j g_lj)`` with ``sm_l = sum_j m_j
@@ -73,15 +58,21 @@ def _exact_apply(q, mq, sm, sv, vol, indptr, j, grad, sgrad, g, vg, out):
 
 
 @njit(cache=True, parallel=True)
-def _exact_diagonal(vol, m, irho2, indptr, j, xij, r, dwdr, free, out, grad_out):
+def _exact_diagonal(vol, m, irho2, indptr, j, xij, r, dwdr, free, out, grad_out, sm, sv):
     """The diagonal of :meth:`ExactOperator.diagonal` in one pass over each particle's pairs,
     from the gradients ``x_ij dW/dr / r`` (as :meth:`~dropsph.neighbours.PairList.gradients`),
-    which it also writes to ``grad_out`` in that array's precision."""
+    which it also writes to ``grad_out`` in that array's precision; with those written gradients
+    the sums ``sm[i] = sum_j m_j grad_i W_ij`` and ``sv[i] = sum_j V_j grad_i W_ij`` (N, dim) of
+    :func:`_exact_apply`."""
     n = indptr.size - 1
-    three = xij.shape[1] == 3
+    dim = xij.shape[1]
+    three = dim == 3
     for i in prange(n):
         s1 = 0.0
         v0 = v1 = v2 = m0 = m1 = m2 = 0.0
+        for a in range(dim):
+            sm[i, a] = 0.0
+            sv[i, a] = 0.0
         for k in range(indptr[i], indptr[i + 1]):
             jj = j[k]
             f = dwdr[k] / r[k] if r[k] > 0 else 0.0
@@ -92,6 +83,9 @@ def _exact_diagonal(vol, m, irho2, indptr, j, xij, r, dwdr, free, out, grad_out)
             grad_out[k, 1] = g1
             if three:
                 grad_out[k, 2] = g2
+            for a in range(dim):
+                sm[i, a] += m[jj] * grad_out[k, a]
+                sv[i, a] += vol[jj] * grad_out[k, a]
             s1 += vol[jj] * einsum_dot(g0, g1, g2, g0, g1, g2, three)
             v0 += vol[jj] * g0
             v1 += vol[jj] * g1
@@ -111,7 +105,7 @@ class ExactOperator:
     instead of its matrix: free-surface rows are the identity and their columns drop out (``q = 0``
     there).  The product takes the pairs' kernel gradients in single precision (half the bytes
     of a pass; ``A`` stays symmetric, since a rounded ``g_ji`` is still ``-g_ij``): it equals the
-    assembled matrix's product to about 1e-7 relative, far below the solve's tolerance (tests);
+    assembled matrix's product to about 2e-8 relative, far below the solve's tolerance (tests);
     :meth:`diagonal` is that of the double-precision matrix."""
 
     #: precision of the pairs' gradients in the product (float64: the matrix's product to round-off)
@@ -125,12 +119,11 @@ class ExactOperator:
         self._j = pairs.j.astype(np.int32) if pairs.n < np.iinfo(np.int32).max else pairs.j
         self._diagonal = np.empty(pairs.n)
         self._grad = np.empty((pairs.j.size, pairs.dim), self.gradient_dtype)
-        _exact_diagonal(self.vol, self.m, self.irho2, pairs.indptr, pairs.j, pairs.xij, pairs.r, pairs.dwdr, self.free,
-                        self._diagonal, self._grad)
-        self._sgrad = np.ascontiguousarray(self._grad * pairs.sign, dtype=self.gradient_dtype) if pairs.mirrored else self._grad
         dim = pairs.dim
         self._sm, self._sv = np.empty((pairs.n, dim)), np.empty((pairs.n, dim))
-        _row_sums(self.m, self.vol, pairs.indptr, self._j, self._grad, self._sm, self._sv)
+        _exact_diagonal(self.vol, self.m, self.irho2, pairs.indptr, pairs.j, pairs.xij, pairs.r, pairs.dwdr, self.free,
+                        self._diagonal, self._grad, self._sm, self._sv)
+        self._sgrad = np.ascontiguousarray(self._grad * pairs.sign, dtype=self.gradient_dtype) if pairs.mirrored else self._grad
         self._g, self._vg = np.empty((pairs.n, dim)), np.empty((pairs.n, dim))
 
     def matvec(self, x) -> np.ndarray:
