@@ -621,3 +621,43 @@ def test_a_flow_step_runs_blas_on_one_thread_and_gives_its_threads_back(monkeypa
         solver.step(1e-4)
         assert blas_threads() == before
     assert seen and before and all(n == 1 for threads in seen for n in threads)
+
+
+def test_every_connected_liquid_in_open_space_keeps_a_free_surface():
+    """A compacted 3-D liquid whose ``div r`` passes the threshold everywhere (volumes doubled):
+    without groups no particle is free; with them each ball of two gets exactly its particle of
+    least ``div r`` (its most open one), and a ball that the test does find free is left as it is."""
+    from dropsph.neighbours import connected_groups
+    from dropsph.physics.projection import divergence_of_position
+
+    ball = lattice.ball(4 * L0, L0, 3)
+    x = np.vstack([ball, ball + [20 * L0, 0, 0], ball + [0, 20 * L0, 0]])
+    vol = np.full(len(x), L0 ** 3)
+    vol[: 2 * len(ball)] *= 2.0  # the first two balls compacted, the third one not
+    pairs = build_pairs(x, smoothing_length(L0, 3.1))
+    groups = connected_groups(pairs, np.ones(len(x), bool))
+    assert groups[0] == 3
+    plain = free_surface(vol, pairs)
+    assert not plain[: 2 * len(ball)].any() and plain[2 * len(ball):].sum() > 50
+    kept = free_surface(vol, pairs, groups=groups)
+    div = divergence_of_position(vol, pairs)
+    for k in range(2):
+        part = slice(k * len(ball), (k + 1) * len(ball))
+        assert kept[part].sum() == 1 and div[part][kept[part]][0] == div[part].min()
+    assert np.array_equal(kept[2 * len(ball):], plain[2 * len(ball):])
+
+
+def test_a_droplet_that_loses_its_free_surface_is_not_projected_as_enclosed():
+    """A 3-D liquid ball in open space whose particles are all compacted past the ``div r``
+    threshold (twice the volume a particle): the step pins its most open particle at ``p = 0``
+    instead of taking the enclosed liquid's projection (mean-free pressure, no reference), which
+    a droplet never is.  With the enclosed projection the 3-D pair-force sphere of 10 spacings,
+    whose surface the test loses by 0.1 s, swung its radius of gyration from 7.71 to 5.78 spacings
+    and back within 0.05 s.  In a periodic cell the liquid is still enclosed (test above)."""
+    x = lattice.ball(4 * L0, L0, 3)
+    p = Particles.from_arrays(x, Phase.LIQUID, L0, 300.0, RHO, mass=2 * RHO * L0 ** 3, velocity=-x / L0 * 1e-3)
+    solver = FlowSolver(p, FlowModels(viscosity=1e-3))
+    solver.step(1e-4)
+    free = solver.last["free"]
+    assert free.sum() == 1
+    assert solver.pressure[free][0] == 0.0 and solver.pressure.max() > 0  # it stops the converging flow

@@ -160,20 +160,35 @@ def test_the_coupled_3d_solver_conserves_momentum():
     assert s.bodies.count == 19 and "matrix-free" in used
 
 
+def _ball_volume(x: np.ndarray) -> float:
+    """The volume [m^3] of the uniform ball with the particles' second moment about their centre,
+    each particle a cube of ``L0`` (``<r^2> + L0^2/4 = 3 R^2/5``): exact for a lattice ball up to
+    its rounding, and blind to how the surface's particles sit on it."""
+    r2 = float(np.mean(np.sum((x - x.mean(axis=0)) ** 2, axis=1)))
+    return 4 / 3 * np.pi * (5 / 3 * (r2 + L0 ** 2 / 4)) ** 1.5
+
+
 @pytest.mark.validation
 def test_a_3d_liquid_sphere_at_rest_keeps_its_volume_over_1e4_steps():
     """The suspension liquid (pair force, exact projection with the density-invariant source, the
-    symplectic position update) as a sphere of 6 spacings, no solids, no drying: its envelope
-    volume within 1 % after 1e4 steps."""
+    symplectic position update) as a sphere of 6 spacings, no solids, no drying.  From the lattice
+    its surface layer compacts under its own cohesion (the ball volume falls by about 5 % in the
+    first 0.1 s), so the sphere is at rest after 0.5 s; over the next 1e4 steps its ball volume
+    stays within 1 % of that at every hundredth step and no particle leaves."""
     from dropsph.scenarios.suspension import suspension_droplet
 
     s = suspension_droplet(6, L0, 2, 4, relax=0.05, layers_per_s=0.0, dim=3, solids=False)
     s.models.position_update = "symplectic"  # the suspension cases' default
-    v0 = pore_structure(s.p.x, s.p.phase, L0).envelope_volume
-    for k in range(10_000):
+    lattice_volume = _ball_volume(s.p.x)
+    while s.t < 0.5:
         s.step(min(5e-3, s.stable_dt()))
-        reach = float(np.linalg.norm(s.p.x, axis=1).max())
-        assert reach < 2 * 6 * L0, f"a particle left the sphere at step {k + 1} (t = {s.t:.4g} s, {reach / L0:.3g} spacings out)"
-    v = pore_structure(s.p.x, s.p.phase, L0).envelope_volume
-    print(f"3-D sphere at rest: {s.steps} steps, {s.t:.3f} s, envelope volume {v / v0 - 1:+.4%}")
-    assert abs(v / v0 - 1) < 0.01
+    v0, worst = _ball_volume(s.p.x), 0.0
+    for k in range(1, 10_001):
+        s.step(min(5e-3, s.stable_dt()))
+        reach = float(np.linalg.norm(s.p.x - s.p.x.mean(axis=0), axis=1).max())
+        assert reach < 2 * 6 * L0, f"a particle left the sphere at step {k} (t = {s.t:.4g} s, {reach / L0:.3g} spacings out)"
+        if k % 100 == 0:
+            worst = max(worst, abs(_ball_volume(s.p.x) / v0 - 1))
+    print(f"3-D sphere at rest: 1e4 steps from {s.t:.3f} s; ball volume at rest {v0 / lattice_volume - 1:+.3%} from "
+          f"the lattice, then at most {worst:.3%} from it")
+    assert worst < 0.01

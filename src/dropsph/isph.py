@@ -4,7 +4,7 @@ One step of :meth:`FlowSolver.step`, in this fixed order (Shao & Lo 2003; Koshiz
 
 1. neighbours at ``x^n``; accelerations ``a``: viscosity (eq 20), body force, pair forces (eq 22);
 2. predictor ``v* = v^n + dt a``, ``x* = x^n + dt v*``;
-3. neighbours at ``x*``; free surface from ``div r``; with a surface tension the balanced continuum
+3. neighbours at ``x*``; free surface from ``div r`` (in open space every connected liquid has one); with a surface tension the balanced continuum
    surface force at ``x*`` is added to ``v*`` (:mod:`dropsph.physics.capillarity`); PPE (``p = 0`` on
    the free surface; by default the exact discrete projection ``D G p = -D v*/dt``; an enclosed liquid,
    without free-surface particles, by Shao & Lo's Laplacian and, in step 4, the difference-form gradient,
@@ -227,11 +227,13 @@ class FlowSolver:
         x_star = p.x + dt * v_star
         pairs_s = self.verlet().pairs(x_star, active)
         vol = self.flow_mass / p.rho
-        free = (free_surface(vol, pairs_s, m.free_surface_threshold) if m.free_surface else False) | ~active
+        open_space = m.free_surface and not (self.boundaries.mirror or self.boundaries.periodic or np.any(self.fixed))
+        groups = connected_groups(pairs_s, active) if open_space or m.surface_tension > 0 else None  # inactive: alone
+        free = (free_surface(vol, pairs_s, m.free_surface_threshold, groups if open_space else None) if m.free_surface
+                else False) | ~active
         enclosed = bool(np.any(active)) and not np.any(free & active)
-        kappa = renormal = groups = None
+        kappa = renormal = None
         if m.surface_tension > 0:
-            groups = connected_groups(pairs_s, active)  # inactive particles have no pairs: each a group of its own
             if m.wetting is None:
                 kappa = surface_curvature(x_star, np.where(active, vol, 0.0), free & active, pairs_s, groups)
             else:
@@ -252,8 +254,6 @@ class FlowSolver:
             if m.surface_tension > 0:  # near the surface the sum is short by the kernel's truncation
                 error = np.where(within_reach(pairs_s, free & active), 0.0, error)
             rhs = rhs + weight * error / (p.rho * dt * dt)
-        if m.ppe not in ("exact", "shao-lo"):
-            raise ValueError(f"ppe must be 'exact' or 'shao-lo', got {m.ppe!r}")
         b = np.where(free, 0.0, -vol * rhs)
         x0 = np.where(free, 0.0, self.pressure)
         pres = None

@@ -54,9 +54,27 @@ def divergence_of_position(vol, pairs: PairList) -> np.ndarray:
     return _div_r(np.asarray(vol, float), pairs.indptr, pairs.j, pairs.r, pairs.dwdr)
 
 
-def free_surface(vol, pairs: PairList, threshold: float = 0.75) -> np.ndarray:
-    """Free-surface particles (N,) bool: ``div r < threshold * dim`` (Lee et al. 2008)."""
-    return divergence_of_position(vol, pairs) < threshold * pairs.dim
+def free_surface(vol, pairs: PairList, threshold: float = 0.75, groups: tuple | None = None) -> np.ndarray:
+    """Free-surface particles (N,) bool: ``div r < threshold * dim`` (Lee et al. 2008).
+
+    With ``groups`` (the :func:`~dropsph.neighbours.connected_groups` of a liquid in open space,
+    without periodic or mirror images or walls) every group of two or more particles has a free
+    surface: where the test finds none in a group, its particle of least ``div r`` is taken as
+    free, so that the group's pressure keeps its reference ``p = 0`` and the group is never
+    projected as an enclosed liquid.  A 3-D pair-force liquid compacts its surface layer until
+    ``div r`` passes the threshold there (a sphere of 6 spacings keeps 1-19 of its 408 surface
+    particles after 0.5 s, and none from 2.2 s; docs/method.md)."""
+    div = divergence_of_position(vol, pairs)
+    free = div < threshold * pairs.dim
+    if groups is not None:
+        label = groups[1]
+        alone = np.bincount(label, minlength=groups[0]) < 2
+        found = np.bincount(label[free], minlength=groups[0]) > 0
+        lost = np.flatnonzero(~(found | alone)[label])
+        if lost.size:
+            order = lost[np.lexsort((div[lost], label[lost]))]  # each group's least div r first
+            free[order[np.r_[True, label[order][1:] != label[order][:-1]]]] = True
+    return free
 
 
 @njit(cache=True, parallel=True)
