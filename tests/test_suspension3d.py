@@ -172,9 +172,11 @@ def _ball_volume(x: np.ndarray) -> float:
 def test_a_3d_liquid_sphere_at_rest_keeps_its_volume_over_1e4_steps():
     """The suspension liquid (pair force, exact projection with the density-invariant source, the
     symplectic position update) as a sphere of 6 spacings, no solids, no drying.  From the lattice
-    its surface layer compacts under its own cohesion (the ball volume falls by about 5 % in the
-    first 0.1 s), so the sphere is at rest after 0.5 s; over the next 1e4 steps its ball volume
-    stays within 1 % of that at every hundredth step and no particle leaves."""
+    its surface layer compacts under its own cohesion (the ball volume falls by 6.5 % in the first
+    0.1 s and is 4.8 % below the lattice's at 0.5 s), so the sphere is at rest from 0.5 s; over the
+    next 1e4 steps its ball volume stays within 1 % of that at every hundredth step (measured: at
+    most 0.90 %, to 12.2 s) and no particle leaves.  Before every connected liquid kept a free
+    surface, the sphere burst at 2.0 s, when the ``div r`` test lost its last free particles."""
     from dropsph.scenarios.suspension import suspension_droplet
 
     s = suspension_droplet(6, L0, 2, 4, relax=0.05, layers_per_s=0.0, dim=3, solids=False)
