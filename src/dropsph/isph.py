@@ -146,15 +146,12 @@ class FlowSolver:
             reach = np.linalg.norm(self.bodies.offsets, axis=1)
             self.disc_radii = np.array([reach[k].max() for k in self.bodies.members()]) + 0.5 * particles.spacing
         self.last = {}
-        self._pairs_cache = None
-        self._acc_cache = None
+        self._pairs_cache = self._acc_cache = None
 
     def __getstate__(self):
         """Checkpoint state: everything but the kept neighbour lists and the last step's
         diagnostics (rebuilt when needed; the search is deterministic)."""
-        state = self.__dict__.copy()
-        state["_pairs_cache"], state["_acc_cache"], state["_verlet"], state["last"] = None, None, None, {}
-        return state
+        return {**self.__dict__, "_pairs_cache": None, "_acc_cache": None, "_verlet": None, "last": {}}
 
     def pairs_at(self, x, active):
         """Neighbour pairs at positions ``x`` among ``active`` particles; the last list is kept, so
@@ -254,6 +251,8 @@ class FlowSolver:
             if m.surface_tension > 0:  # near the surface the sum is short by the kernel's truncation
                 error = np.where(within_reach(pairs_s, free & active), 0.0, error)
             rhs = rhs + weight * error / (p.rho * dt * dt)
+        if m.ppe not in ("exact", "shao-lo"):
+            raise ValueError(f"ppe must be 'exact' or 'shao-lo', got {m.ppe!r}")
         b = np.where(free, 0.0, -vol * rhs)
         x0 = np.where(free, 0.0, self.pressure)
         pres = None
