@@ -173,6 +173,29 @@ def test_a_disc_under_a_liquid_film_has_no_contact_line_and_one_in_the_surface_h
     assert not exposed and not band.any() and np.array_equal(kinked, kappa)
 
 
+def test_a_disc_held_by_a_narrow_neck_gets_the_pull_of_both_its_contact_lines():
+    """Each contact line's band counts its own particles: a disc held by a neck of liquid four
+    spacings wide has its two contact lines within one fit window, and counting the band of both
+    in each gave each line half its weight (the pulls summed to one line's, 1.0 instead of 2.0)
+    and half its kink.  Each band particle's weight is one over its own line's particles."""
+    from dropsph.capillarity_validation import _disc_in_liquid
+    from dropsph.lattice import box
+    g = box((-15 * SPACING, -20 * SPACING), (15 * SPACING, 5 * SPACING), SPACING) / SPACING
+    disc = g[np.linalg.norm(g, axis=1) < 4.0]
+    neck = (np.abs(g[:, 0]) < 2.0) & (g[:, 1] >= -8) & (g[:, 1] < 0) & (np.linalg.norm(g, axis=1) >= 4.0)
+    liquid = g[(g[:, 1] < -8) | neck]
+    s = _disc_in_liquid(liquid * SPACING, disc * SPACING, 90.0, 0.1)
+    s.step(0.5 * s.stable_dt())
+    lines = [(point, weight) for body, point, _, weight in s.models.wetting.lines if body == 0]
+    sides = np.sign([point[0] for point, _ in lines])
+    assert set(sides) == {-1.0, 1.0}
+    for side in (-1.0, 1.0):  # each line's weights sum to one: one over its own band count
+        weights = [w for (point, w), sd in zip(lines, sides) if sd == side]
+        assert sum(weights) == pytest.approx(1.0, rel=1e-12)
+    force, _ = s.models.wetting.disc_forces(1.0)
+    assert force[0, 1] < -1.5  # both lines pull the disc down the neck, each by sigma (here 1 N/m)
+
+
 def test_the_lens_and_the_equilibrium_distance_of_a_disc_at_a_drop():
     from dropsph.capillarity_validation import disc_at_drop_distance, disc_at_drop_solver, lens_area
 

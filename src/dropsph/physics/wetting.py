@@ -29,6 +29,11 @@ contact line:
    liquid, ``x_w`` a point of the plane;
 3. each of the band's ``n_b`` particles gets the circle's curvature plus
    ``(theta_s - theta_d) / (n_b l0)`` (the kink, ``n_b l0`` the band's surface length in 2-D);
+   on the wall ``n_b`` counts the band particles in the fit window, on a disc those of its own
+   contact line (the band particles of that disc joined to it by steps under
+   ``line_step_spacings``, two spacings): where a disc's two contact lines come within one fit
+   window (a disc held by a narrow neck of liquid), counting both halved each line's kink and
+   its pull on the disc;
 4. the wall particles take the curvature of the liquid next to them (kernel average, spread
    into the wall layer by layer; deeper ones the liquid's mean), so that the wall under the
    contact line carries the same capillary pressure as the liquid there;
@@ -60,6 +65,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 from ..neighbours import PairList, within_reach
@@ -81,6 +88,7 @@ class Wetting:
     fit_spacings: float = 10.0
     far_spacings: float = 3.0
     min_neighbours: int = 6
+    line_step_spacings: float = 2.0
 
     def __post_init__(self):
         if not 0.0 < self.contact_angle_deg < 180.0:
@@ -152,11 +160,15 @@ class Wetting:
         for a in np.flatnonzero((h < self.band_spacings * spacing) & lined):
             if h[a] < h[near[a]].min() + width:
                 band[cand[a]] = True
+        inband = np.flatnonzero(band[cand])
+        line_size = _line_sizes(x[cand[inband]], surface[inband], self.line_step_spacings * spacing)
+        window = [int(np.count_nonzero(band[cand[near[a]]])) for a in inband]
+        line_size = np.where(surface[inband] >= 0, line_size, window)  # the wall: the window's band
         theta_s = math.radians(self.contact_angle_deg)
         out = kappa.copy()
         self.dynamic_angles = {}  # band particle: its dynamic angle [deg] (diagnostics)
         self.lines = []  # on discs: (disc, contact point, the surface's tangent away from the disc, weight)
-        for a in np.flatnonzero(band[cand]):
+        for a, n_band in zip(inband, line_size):
             hood = near[a]
             far = hood[h[hood] > self.far_spacings * spacing]
             k_local = float(np.median(kappa[cand[far]])) if far.size else float(np.mean(kappa[cand[hood]]))
@@ -167,7 +179,6 @@ class Wetting:
             c = _centre_of_radius(pts, rho - sign * 0.5 * spacing, start)
             theta_d = self._angle(c, rho, sign, int(surface[a]))
             self.dynamic_angles[int(cand[a])] = math.degrees(theta_d)
-            n_band = int(np.count_nonzero(band[cand[hood]]))
             if surface[a] >= 0:
                 line = self._disc_line(c, rho, sign, int(surface[a]), x[cand[a]])
                 if line is not None:
@@ -255,6 +266,18 @@ class Wetting:
         c = -0.5 * coef[:2]
         rho = math.sqrt(max(float(c @ c - coef[2]), 0.0))
         return math.degrees(self._angle(c, rho + 0.5 * spacing, 1.0, -1))
+
+
+def _line_sizes(x, surface, step: float) -> np.ndarray:
+    """The number of particles (B,) in each band particle's contact line: the band particles at
+    ``x`` (B, 2) m on the same solid (``surface`` (B,)) joined by steps under ``step`` m."""
+    if len(x) == 0:
+        return np.zeros(0, int)
+    pairs = cKDTree(x).query_pairs(step, output_type="ndarray")
+    pairs = pairs[surface[pairs[:, 0]] == surface[pairs[:, 1]]]
+    graph = sp.coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(len(x), len(x)))
+    _, label = connected_components(graph, directed=False)
+    return np.bincount(label)[label]
 
 
 def _unit(v) -> np.ndarray:
