@@ -24,7 +24,7 @@ disc at 4 spacings settles within 0.4 spacing of ``R cos theta``, at 2 spacings 
 so it takes solids of 8 spacings across or more, and it is 2-D.  A disc at a flat surface and at
 a drop's curved surface settles where the circles meeting at its angle put it (within 0.5 and
 1.2 spacings, docs/method.md), but in a drying droplet liquid fragments below the resolution
-leave it (about 20 particles by 0.5 s in the example cases) and, from about 0.8 s, discs that
+leave it (about 20 particles by 0.5 s in the example cases) and, from about 1 s, discs that
 the drying has exposed leave it, so the built-in suspension cases keep the pair model.
 
 In the pair model the contact angle is the one the pair force makes on a flat slab of solid particles with a drop
