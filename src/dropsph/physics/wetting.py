@@ -162,8 +162,8 @@ class Wetting:
                 band[cand[a]] = True
         inband = np.flatnonzero(band[cand])
         line_size = _line_sizes(x[cand[inband]], surface[inband], self.line_step_spacings * spacing)
-        window = [int(np.count_nonzero(band[cand[near[a]]])) for a in inband]
-        line_size = np.where(surface[inband] >= 0, line_size, window)  # the wall: the window's band
+        for k in np.flatnonzero(surface[inband] < 0):  # the wall: the window's band
+            line_size[k] = np.count_nonzero(band[cand[near[inband[k]]]])
         theta_s = math.radians(self.contact_angle_deg)
         out = kappa.copy()
         self.dynamic_angles = {}  # band particle: its dynamic angle [deg] (diagnostics)
