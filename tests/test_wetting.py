@@ -196,6 +196,30 @@ def test_a_disc_held_by_a_narrow_neck_gets_the_pull_of_both_its_contact_lines():
     assert force[0, 1] < -1.5  # both lines pull the disc down the neck, each by sigma (here 1 N/m)
 
 
+@pytest.mark.parametrize("half_width", [2.0, 3.0])
+def test_the_dynamic_angle_at_a_disc_on_a_tongue_of_liquid_follows_each_side_of_the_tongue(half_width):
+    """A disc at the end of a straight tongue of liquid (``2 half_width`` spacings wide): both sides
+    lie within the fit window, and the circle fitted to both spanned the tongue (98-110 deg at a
+    width of 4 spacings, 180 deg and no contact point at 6, where the sides meet the disc at 62.3 and
+    45.9 deg).  Fitted to its own side, each line's angle is where the side meets the disc,
+    ``cos theta = a / R`` (``a`` the side's distance from the axis, ``R`` the disc's surface radius)."""
+    from dropsph.capillarity_validation import _disc_in_liquid
+    from dropsph.lattice import box
+    g = box((-15 * SPACING, -28 * SPACING), (15 * SPACING, 5 * SPACING), SPACING) / SPACING
+    disc = g[np.linalg.norm(g, axis=1) < 4.0]
+    tongue = (np.abs(g[:, 0]) < half_width) & (g[:, 1] >= -16) & (g[:, 1] < 0) & (np.linalg.norm(g, axis=1) >= 4.0)
+    s = _disc_in_liquid(g[(g[:, 1] < -16) | tongue] * SPACING, disc * SPACING, 90.0, 0.1)
+    s.step(0.5 * s.stable_dt())
+    w = s.models.wetting
+    side = half_width  # the free surface half a spacing beyond the outer particle centres
+    expected = math.degrees(math.acos(side * SPACING / w.radii[0]))
+    angles = list(w.dynamic_angles.values())
+    assert len(angles) >= 4 and max(abs(a - expected) for a in angles) < 3.0
+    points = np.array([point for body, point, _, _ in w.lines if body == 0]) / SPACING
+    assert len(points) == len(angles) and np.abs(np.abs(points[:, 0]) - side).max() < 0.1
+    assert set(np.sign(points[:, 0])) == {-1.0, 1.0}
+
+
 def test_the_lens_and_the_equilibrium_distance_of_a_disc_at_a_drop():
     from dropsph.capillarity_validation import disc_at_drop_distance, disc_at_drop_solver, lens_area
 

@@ -23,7 +23,9 @@ contact line:
    wall);
 2. the dynamic angle ``theta_d``: the circle of the local curvature (median of the free-surface
    curvature more than ``far`` above the wall within ``fit_radius``) fitted to the free-surface
-   particle centres within ``fit_radius`` (Gauss-Newton for its centre ``c``), widened by half a
+   particle centres within ``fit_radius`` (Gauss-Newton for its centre ``c``; on a disc those
+   of them that face the line's own side of the surface, so that the two sides of a neck or a
+   tongue of liquid are not fitted with one circle), widened by half a
    spacing (centres lie about that deep below the surface), meets the wall plane at
    ``cos theta_d = -(c - x_w) . s / (rho + l0 / 2)``, ``s`` the wall's unit normal into the
    liquid, ``x_w`` a point of the plane;
@@ -169,7 +171,7 @@ class Wetting:
         self.dynamic_angles = {}  # band particle: its dynamic angle [deg] (diagnostics)
         self.lines = []  # on discs: (disc, contact point, the surface's tangent away from the disc, weight)
         for a, n_band in zip(inband, line_size):
-            hood = near[a]
+            hood = near[a] if surface[a] < 0 else _own_side(a, near[a], x[cand], normal[cand], self.line_step_spacings * spacing)
             far = hood[h[hood] > self.far_spacings * spacing]
             k_local = float(np.median(kappa[cand[far]])) if far.size else float(np.mean(kappa[cand[hood]]))
             sign = 1.0 if k_local >= 0 else -1.0
@@ -278,6 +280,25 @@ def _line_sizes(x, surface, step: float) -> np.ndarray:
     graph = sp.coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(len(x), len(x)))
     _, label = connected_components(graph, directed=False)
     return np.bincount(label)[label]
+
+
+def _own_side(a: int, hood, x, normal, step: float) -> np.ndarray:
+    """The particles of ``hood`` (indices into ``x``, ``normal``) on particle ``a``'s side of the
+    surface: those whose outward normal makes less than 90 degrees with the mean normal of ``a``'s
+    own stretch of surface (the particles of ``hood`` joined to it by steps under ``step`` m
+    between particles whose normals make less than 90 degrees).  Both sides of a neck or a
+    tongue of liquid at a disc lie in the fit window, facing apart, and a circle fitted to both
+    spans the neck instead of following either side; a flat or a curved surface on both sides of
+    a disc faces one way and keeps both (one circle, and the longer arc to fit it to)."""
+    hood = np.asarray(hood)
+    if hood.size < 2:
+        return hood
+    pairs = cKDTree(x[hood]).query_pairs(step, output_type="ndarray")
+    pairs = pairs[np.einsum("ij,ij->i", normal[hood[pairs[:, 0]]], normal[hood[pairs[:, 1]]]) > 0.0]
+    graph = sp.coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(hood.size, hood.size))
+    _, label = connected_components(graph, directed=False)
+    facing = normal[hood[label == label[np.flatnonzero(hood == a)[0]]]].sum(axis=0)
+    return hood[normal[hood] @ facing > 0.0]
 
 
 def _unit(v) -> np.ndarray:
