@@ -150,11 +150,12 @@ class Wetting:
         cand = np.flatnonzero(free & liquid & (count >= self.min_neighbours))
         if cand.size < 4:
             return kappa, band
-        surface, h = self.nearest(x[cand])
-        tree = cKDTree(x[cand])
+        xc, nc, step = x[cand], normal[cand], self.line_step_spacings * spacing
+        surface, h = self.nearest(xc)
+        tree = cKDTree(xc)
         radius = np.where(surface >= 0, np.minimum(self.fit_spacings * spacing, 1.5 * self.radii[np.maximum(surface, 0)]
                                                    if self.radii.size else np.inf), self.fit_spacings * spacing)
-        near = [np.asarray(tree.query_ball_point(x[c], r)) for c, r in zip(cand, radius)]
+        near = [np.asarray(tree.query_ball_point(xc[a], r)) for a, r in enumerate(radius)]
         near = [hood[surface[hood] == surface[a]] for a, hood in enumerate(near)]
         width = self.band_width_spacings * spacing
         # the wall always has its contact lines, a disc only while exposed (set_discs runs first)
@@ -163,7 +164,7 @@ class Wetting:
             if h[a] < h[near[a]].min() + width:
                 band[cand[a]] = True
         inband = np.flatnonzero(band[cand])
-        line_size = _line_sizes(x[cand[inband]], surface[inband], self.line_step_spacings * spacing)
+        line_size = _line_sizes(xc[inband], surface[inband], step)
         for k in np.flatnonzero(surface[inband] < 0):  # the wall: the window's band
             line_size[k] = np.count_nonzero(band[cand[near[inband[k]]]])
         theta_s = math.radians(self.contact_angle_deg)
@@ -171,18 +172,18 @@ class Wetting:
         self.dynamic_angles = {}  # band particle: its dynamic angle [deg] (diagnostics)
         self.lines = []  # on discs: (disc, contact point, the surface's tangent away from the disc, weight)
         for a, n_band in zip(inband, line_size):
-            hood = near[a] if surface[a] < 0 else _own_side(a, near[a], x[cand], normal[cand], self.line_step_spacings * spacing)
+            hood = near[a] if surface[a] < 0 else _own_side(a, near[a], xc, nc, step)
             far = hood[h[hood] > self.far_spacings * spacing]
             k_local = float(np.median(kappa[cand[far]])) if far.size else float(np.mean(kappa[cand[hood]]))
             sign = 1.0 if k_local >= 0 else -1.0
             rho = max(1.0 / max(abs(k_local), 1e-3 / spacing), 2.0 * spacing)  # the surface's circle, at most 1e3 spacings
-            pts = x[cand[hood]]
-            start = pts.mean(axis=0) - sign * rho * _unit(normal[cand[hood]].sum(axis=0))
+            pts = xc[hood]
+            start = pts.mean(axis=0) - sign * rho * _unit(nc[hood].sum(axis=0))
             c = _centre_of_radius(pts, rho - sign * 0.5 * spacing, start)
             theta_d = self._angle(c, rho, sign, int(surface[a]))
             self.dynamic_angles[int(cand[a])] = math.degrees(theta_d)
             if surface[a] >= 0:
-                line = self._disc_line(c, rho, sign, int(surface[a]), x[cand[a]])
+                line = self._disc_line(c, rho, sign, int(surface[a]), xc[a])
                 if line is not None:
                     self.lines.append((int(surface[a]), line[0], line[1], 1.0 / n_band))
             out[cand[a]] = sign / rho + (theta_s - theta_d) / (n_band * spacing)
