@@ -173,19 +173,25 @@ def test_a_disc_under_a_liquid_film_has_no_contact_line_and_one_in_the_surface_h
     assert not exposed and not band.any() and np.array_equal(kinked, kappa)
 
 
+def _disc_at_the_end_of_a_neck(half_width: float, length: int):
+    """A disc of 4 spacings at 90 deg at the top of a neck of liquid ``2 half_width`` spacings wide
+    and ``length`` long on a layer 12 deep (30 wide), after half a stable step."""
+    from dropsph.capillarity_validation import _disc_in_liquid
+    from dropsph.lattice import box
+    g = box((-15 * SPACING, -(length + 12) * SPACING), (15 * SPACING, 5 * SPACING), SPACING) / SPACING
+    disc = g[np.linalg.norm(g, axis=1) < 4.0]
+    neck = (np.abs(g[:, 0]) < half_width) & (g[:, 1] >= -length) & (g[:, 1] < 0) & (np.linalg.norm(g, axis=1) >= 4.0)
+    s = _disc_in_liquid(g[(g[:, 1] < -length) | neck] * SPACING, disc * SPACING, 90.0, 0.1)
+    s.step(0.5 * s.stable_dt())
+    return s
+
+
 def test_a_disc_held_by_a_narrow_neck_gets_the_pull_of_both_its_contact_lines():
     """Each contact line's band counts its own particles: a disc held by a neck of liquid four
     spacings wide has its two contact lines within one fit window, and counting the band of both
     in each gave each line half its weight (the pulls summed to one line's, 1.0 instead of 2.0)
     and half its kink.  Each band particle's weight is one over its own line's particles."""
-    from dropsph.capillarity_validation import _disc_in_liquid
-    from dropsph.lattice import box
-    g = box((-15 * SPACING, -20 * SPACING), (15 * SPACING, 5 * SPACING), SPACING) / SPACING
-    disc = g[np.linalg.norm(g, axis=1) < 4.0]
-    neck = (np.abs(g[:, 0]) < 2.0) & (g[:, 1] >= -8) & (g[:, 1] < 0) & (np.linalg.norm(g, axis=1) >= 4.0)
-    liquid = g[(g[:, 1] < -8) | neck]
-    s = _disc_in_liquid(liquid * SPACING, disc * SPACING, 90.0, 0.1)
-    s.step(0.5 * s.stable_dt())
+    s = _disc_at_the_end_of_a_neck(2.0, 8)
     lines = [(point, weight) for body, point, _, weight in s.models.wetting.lines if body == 0]
     sides = np.sign([point[0] for point, _ in lines])
     assert set(sides) == {-1.0, 1.0}
@@ -203,13 +209,7 @@ def test_the_dynamic_angle_at_a_disc_on_a_tongue_of_liquid_follows_each_side_of_
     width of 4 spacings, 180 deg and no contact point at 6, where the sides meet the disc at 62.3 and
     45.9 deg).  Fitted to its own side, each line's angle is where the side meets the disc,
     ``cos theta = a / R`` (``a`` the side's distance from the axis, ``R`` the disc's surface radius)."""
-    from dropsph.capillarity_validation import _disc_in_liquid
-    from dropsph.lattice import box
-    g = box((-15 * SPACING, -28 * SPACING), (15 * SPACING, 5 * SPACING), SPACING) / SPACING
-    disc = g[np.linalg.norm(g, axis=1) < 4.0]
-    tongue = (np.abs(g[:, 0]) < half_width) & (g[:, 1] >= -16) & (g[:, 1] < 0) & (np.linalg.norm(g, axis=1) >= 4.0)
-    s = _disc_in_liquid(g[(g[:, 1] < -16) | tongue] * SPACING, disc * SPACING, 90.0, 0.1)
-    s.step(0.5 * s.stable_dt())
+    s = _disc_at_the_end_of_a_neck(half_width, 16)
     w = s.models.wetting
     side = half_width  # the free surface half a spacing beyond the outer particle centres
     expected = math.degrees(math.acos(side * SPACING / w.radii[0]))

@@ -271,15 +271,21 @@ class Wetting:
         return math.degrees(self._angle(c, rho + 0.5 * spacing, 1.0, -1))
 
 
+def _joined(x, step: float, keep) -> np.ndarray:
+    """Labels (P,) of the connected sets of the points ``x`` (P, 2) m joined by steps under
+    ``step`` m, over the pairs (K, 2) of point indices for which ``keep(pairs)`` (K,) is true."""
+    pairs = cKDTree(x).query_pairs(step, output_type="ndarray")
+    pairs = pairs[keep(pairs)]
+    graph = sp.coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(len(x), len(x)))
+    return connected_components(graph, directed=False)[1]
+
+
 def _line_sizes(x, surface, step: float) -> np.ndarray:
     """The number of particles (B,) in each band particle's contact line: the band particles at
     ``x`` (B, 2) m on the same solid (``surface`` (B,)) joined by steps under ``step`` m."""
     if len(x) == 0:
         return np.zeros(0, int)
-    pairs = cKDTree(x).query_pairs(step, output_type="ndarray")
-    pairs = pairs[surface[pairs[:, 0]] == surface[pairs[:, 1]]]
-    graph = sp.coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(len(x), len(x)))
-    _, label = connected_components(graph, directed=False)
+    label = _joined(x, step, lambda pairs: surface[pairs[:, 0]] == surface[pairs[:, 1]])
     return np.bincount(label)[label]
 
 
@@ -294,12 +300,10 @@ def _own_side(a: int, hood, x, normal, step: float) -> np.ndarray:
     hood = np.asarray(hood)
     if hood.size < 2:
         return hood
-    pairs = cKDTree(x[hood]).query_pairs(step, output_type="ndarray")
-    pairs = pairs[np.einsum("ij,ij->i", normal[hood[pairs[:, 0]]], normal[hood[pairs[:, 1]]]) > 0.0]
-    graph = sp.coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(hood.size, hood.size))
-    _, label = connected_components(graph, directed=False)
-    facing = normal[hood[label == label[np.flatnonzero(hood == a)[0]]]].sum(axis=0)
-    return hood[normal[hood] @ facing > 0.0]
+    n = normal[hood]
+    label = _joined(x[hood], step, lambda pairs: np.einsum("ij,ij->i", n[pairs[:, 0]], n[pairs[:, 1]]) > 0.0)
+    facing = n[label == label[np.flatnonzero(hood == a)[0]]].sum(axis=0)
+    return hood[n @ facing > 0.0]
 
 
 def _unit(v) -> np.ndarray:
