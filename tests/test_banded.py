@@ -74,7 +74,11 @@ def test_the_direct_path_takes_the_band_and_falls_back_to_the_lu(rng, monkeypatc
     assert s.used == "direct" and s.residual < 1e-12 and not calls  # the band, not SuperLU
     assert np.linalg.norm(x - ref) <= 1e-10 * np.linalg.norm(ref)
     s.solve(A, b, symmetric=False)
-    assert len(calls) == 1  # a non-symmetric system: SuperLU
+    assert not calls  # given as a general system, but equal to its transpose: the band
+    upper = sp.triu(A, 1)
+    skewed = (A + 1e-6 * (upper - upper.T)).tocsr()  # a skew part of 1e-6 of the off-diagonal entries
+    x = s.solve(skewed, b, symmetric=False)
+    assert len(calls) == 1 and s.residual < 1e-12  # a non-symmetric system: SuperLU
     indefinite = (A - 2.0 * spla.norm(A, 1) * sp.identity(A.shape[0])).tocsr()
     x = s.solve(indefinite, b)
     assert len(calls) == 2 and s.residual < 1e-10  # the band's factor fails: SuperLU

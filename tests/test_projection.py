@@ -228,15 +228,21 @@ def test_free_surface_renormalisation_makes_the_one_sided_gradient_exact(rng, di
 
 
 @pytest.mark.parametrize("method", ["direct", "amg"])
-def test_pressure_solver_solves_the_renormalised_non_symmetric_ppe(method):
-    """With renormalised free-surface rows the exact PPE is not symmetric: LU and AMG-GMRES
-    (``symmetric=False``) both solve it to tolerance and agree."""
-    from dropsph.physics.projection import exact_projection_operator, free_surface_renormalisation
+def test_pressure_solver_solves_the_renormalised_ppe(method):
+    """The exact PPE with renormalised free-surface rows, solved as a general system
+    (``symmetric=False``), as the surface tension's step does: the direct path (the band's
+    factor) and AMG-GMRES both solve it to tolerance and agree.  It is symmetric to round-off
+    (each renormalisation matrix inverts a symmetric one), though its rows differ from the
+    plain PPE's."""
+    from dropsph.physics.projection import (exact_projection_operator, free_surface_renormalisation,
+                                            symmetric_to_round_off)
 
     p = patch(n=12)
     pairs = build_pairs(p.x, smoothing_length(L0))
     free = free_surface(p.volume, pairs)
     A = exact_projection_operator(p.volume, p.m, p.rho, pairs, free, free_surface_renormalisation(p.volume, pairs, free))
+    plain = exact_projection_operator(p.volume, p.m, p.rho, pairs, free)
+    assert symmetric_to_round_off(A) and abs(A - plain).max() > 1e-3 * np.abs(plain.diagonal()).min()
     b = np.where(free, 0.0, 1.0) * np.abs(A).max()
     s = PressureSolver(tol=1e-10, method=method)
     x = s.solve(A, b, symmetric=False)
