@@ -2,7 +2,10 @@
 
 2-D: the suspension droplet of ``suspension-large-strong`` (solid discs of 4 spacings on a pitch
 of 7, pair force, scaled drying) with its radius set for about 1k, 4k, 16k, 64k and 256k
-particles.  3-D (``--dim 3``): the 3-D suspension droplet of ``suspension3d-small-strong``
+particles; ``--continuum``: the droplet of ``docs/examples/suspension-large-weak-continuum.toml``
+(the continuum surface force and contact-line model, solids of 8 spacings on a pitch of 14 at
+0.125 mm) with its radius set for the size, whose PPE has renormalised free-surface rows and is
+solved directly up to 30k unknowns.  3-D (``--dim 3``): the 3-D suspension droplet of ``suspension3d-small-strong``
 (solid balls of 2 spacings on a pitch of 4) of about 10k, 30k and 100k particles; ``--ball``: a
 liquid ball instead, started with a random velocity field so that its pressure solve has a
 right-hand side (the table's earlier 3-D rows).  Each size runs in a fresh interpreter (its own peak
@@ -17,7 +20,7 @@ the rigid-body projection, motion and contacts; ``rest``: everything else), the 
 its ``tol`` and ``iterations`` (median over the timed steps; 0 for the direct solve) and
 ``peak_rss_MB``.
 
-    python benchmarks/scaling.py [--dim 2|3] [--ball] [--method auto|direct|amg|sgs|matrix-free]
+    python benchmarks/scaling.py [--dim 2|3] [--ball] [--continuum] [--method auto|direct|amg|sgs|matrix-free]
                                  [--sizes 1000,4000,16000] [--steps 3] [--warm 1]
 
 The default sizes stop at 64k (a 2-D step there takes about 1.8 s); pass
@@ -51,9 +54,22 @@ def _timed(owner, name, bucket, spent):
     setattr(owner, name, wrapper)
 
 
-def _solver(dim: int, particles: int, ball_only: bool = False):
+CONTINUUM_EXAMPLE = "docs/examples/suspension-large-weak-continuum.toml"
+
+
+def _solver(dim: int, particles: int, ball_only: bool = False, continuum: bool = False):
     import numpy as np
 
+    if continuum:
+        from pathlib import Path
+
+        from dropsph.scenarios import load_case
+        from dropsph.scenarios.suspension import build_suspension
+
+        example = Path(__file__).resolve().parents[1] / CONTINUUM_EXAMPLE
+        spacing = load_case(example).geometry.spacing_m
+        radius = math.sqrt(particles / math.pi) * spacing
+        return build_suspension(load_case(example, {"geometry.radius_m": radius}))
     if dim == 2:
         from dropsph.scenarios import builtin_case
         from dropsph.scenarios.suspension import suspension_droplet
@@ -82,12 +98,13 @@ def _solver(dim: int, particles: int, ball_only: bool = False):
     return solver
 
 
-def measure(dim: int, particles: int, steps: int, warm: int, ball_only: bool = False, method: str = "auto") -> dict:
+def measure(dim: int, particles: int, steps: int, warm: int, ball_only: bool = False, method: str = "auto",
+            continuum: bool = False) -> dict:
     """One size in this interpreter (see the module docstring); ``method`` of the pressure solver."""
     from dropsph import isph, verlet
     from dropsph.physics import projection, rigid
 
-    solver = _solver(dim, particles, ball_only)
+    solver = _solver(dim, particles, ball_only, continuum)
     solver.models.solver.method = method
     dt_max = 5e-3
     for _ in range(warm):
@@ -113,7 +130,9 @@ def measure(dim: int, particles: int, steps: int, warm: int, ball_only: bool = F
     scale = 1e6 / (n * steps)
     out = {k: v * scale for k, v in spent.items()}
     out["rest"] = (total - sum(spent.values())) * scale
-    return {"benchmark": "scaling", "dim": dim, "case": "liquid ball" if dim == 3 and ball_only else "suspension droplet",
+    case = ("liquid ball" if dim == 3 and ball_only else "continuum suspension droplet" if continuum
+            else "suspension droplet")
+    return {"benchmark": "scaling", "dim": dim, "case": case,
             "particles": n, "bodies": 0 if solver.bodies is None else solver.bodies.count,
             "steps": steps, "s_per_step": total / steps, "dt_s": statistics.median(dts),
             "wall_s_per_simulated_s": total / steps / statistics.median(dts), "us_per_particle_step": out,
@@ -128,17 +147,23 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=3)
     ap.add_argument("--warm", type=int, default=1)
     ap.add_argument("--ball", action="store_true", help="3-D: a liquid ball instead of the suspension droplet")
+    ap.add_argument("--continuum", action="store_true",
+                    help="2-D: the continuum example droplet (surface force and contact angles) instead")
     ap.add_argument("--method", default="auto", choices=("auto", "direct", "amg", "sgs", "matrix-free"),
                     help="the pressure solver's path (default: its automatic choice)")
     ap.add_argument("--one", type=int, default=None, help=argparse.SUPPRESS)
     args = ap.parse_args()
+    if args.continuum and args.dim != 2:
+        ap.error("--continuum: the continuum surface force with solids is 2-D only")
     if args.one is not None:
-        print(json.dumps(measure(args.dim, args.one, args.steps, args.warm, args.ball, args.method)), flush=True)
+        print(json.dumps(measure(args.dim, args.one, args.steps, args.warm, args.ball, args.method, args.continuum)),
+              flush=True)
         return
     sizes = args.sizes or ("1000,4000,16000,64000" if args.dim == 2 else "10000,30000")
     for size in (int(s) for s in sizes.split(",")):
         cmd = [sys.executable, __file__, "--dim", str(args.dim), "--one", str(size), "--steps", str(args.steps),
-               "--warm", str(args.warm), "--method", args.method] + (["--ball"] if args.ball else [])
+               "--warm", str(args.warm), "--method", args.method] + (["--ball"] if args.ball else []) \
+            + (["--continuum"] if args.continuum else [])
         done = subprocess.run(cmd, capture_output=True, text=True)
         if done.returncode != 0:
             print(json.dumps({"benchmark": "scaling", "dim": args.dim, "particles_asked": size,

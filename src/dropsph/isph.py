@@ -10,7 +10,7 @@ One step of :meth:`FlowSolver.step`, in this fixed order (Shao & Lo 2003; Koshiz
    without free-surface particles, by Shao & Lo's Laplacian and, in step 4, the difference-form gradient,
    which vanishes for a constant on any particle set: Cummins & Rudman 1999) solved directly
    or by preconditioned CG; with a surface tension the free-surface rows of ``G`` and of the surface
-   force are renormalised (one-sided supports; the PPE is then non-symmetric); with a contact angle
+   force are renormalised (one-sided supports; the PPE is solved directly); with a contact angle
    (:mod:`dropsph.physics.wetting`) the curvature has the contact-line kink, the solids take the
    force too, and rigid discs the liquid surface's pull at their contact lines and, in step 4, the
    liquid's pressure on them (not the surface force on their own particles);
@@ -263,6 +263,7 @@ class FlowSolver:
             A = (exact_projection_operator(vol, self.flow_mass, p.rho, pairs_s, free, renormal) if exact
                  else ppe_matrix(vol, p.rho, pairs_s, self.eta, free))
             A, b = enclosed_system(A, b, free) if enclosed else (A, b)
+            # renormalised rows: symmetric too, but solved as general (direct), as CG/AMG stall on it
             pres = m.solver.solve(A, b, x0=x0, symmetric=renormal is None, dim=p.x.shape[1])
         pres = np.where(free, 0.0, pres)
         if enclosed:  # Cummins & Rudman's projection: a gradient that vanishes for a constant on any particle set

@@ -228,7 +228,9 @@ def exact_projection_matrix(vol, m, rho, pairs: PairList, free: np.ndarray, reno
     on the free surface.  For equal densities ``rho G`` is the ``V``-adjoint of ``D`` (eq 19's
     symmetric form; ``G p = -grad p / rho``), so ``A = rho G^T V G`` is symmetric positive semi-definite; free-surface rows and columns
     become the identity (``p = 0`` there).  ``renormal`` (:func:`free_surface_renormalisation`):
-    the free-surface rows of ``G`` multiplied by it (``A`` is then not symmetric)."""
+    the free-surface rows of ``G`` multiplied by it; ``A`` stays symmetric to round-off (each
+    ``L_i`` inverts a symmetric matrix), but the iterative solvers stall on it, so the step solves
+    it as a general system, directly up to ``PressureSolver.direct_limit`` unknowns."""
     D = divergence_matrix(vol, pairs)
     G = gradient_matrix(m, rho, pairs)
     if renormal is not None:

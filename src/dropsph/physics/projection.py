@@ -152,15 +152,16 @@ class PressureSolver:
 
     ``method``: ``"direct"`` (a symmetric ``A``: the Cholesky factor of its band in reverse
     Cuthill-McKee order, :func:`~dropsph.physics.banded.banded_cholesky_solve`, 5x faster than
-    SuperLU on the exact PPE; sparse LU, SuperLU, for a non-symmetric one, one that is not
-    positive definite or whose band would exceed :data:`BAND_MAX_ENTRIES`), ``"amg"`` (conjugate gradients, or GMRES for
-    a non-symmetric matrix, warm started and preconditioned by one V-cycle of pyamg's
+    SuperLU on the exact PPE, also for a system given as general that is symmetric to round-off;
+    sparse LU, SuperLU, for one that is not, one that is not positive definite or whose band would
+    exceed :data:`BAND_MAX_ENTRIES`), ``"amg"`` (conjugate gradients, or GMRES for a system given as
+    general, warm started and preconditioned by one V-cycle of pyamg's
     smoothed-aggregation multigrid with two symmetric Gauss-Seidel sweeps before and after),
     ``"sgs"`` (conjugate gradients, warm started, preconditioned by one symmetric Gauss-Seidel
     sweep on the matrix without its entries below ``sgs_drop`` of the diagonal, in compiled
     loops, :func:`~dropsph.physics.krylov.sgs_cg`; symmetric systems only, AMG otherwise or if it does not converge) or
     ``"auto"``: direct while a symmetric ``A`` has at most ``direct_nonzeros`` non-zeros (a
-    non-symmetric one at most ``direct_limit`` unknowns): exact to round-off, and the path of
+    general one at most ``direct_limit`` unknowns): exact to round-off, and the path of
     every validated 2-D result (the band's factor on the 2-D droplet: 2.7 ms at 1k particles
     against 8.6 ms for the sweep to ``tol`` 3e-3, equal at 4k, benchmarks/README.md); above that the
     exact PPE of a droplet is solved without its matrix (``matrix_free_from``, below), and an assembled one by the
