@@ -340,7 +340,8 @@ def symmetric_to_round_off(A: sp.spmatrix) -> bool:
     magnitude).  The exact PPE with renormalised free-surface rows is (each ``L_i`` of
     :func:`free_surface_renormalisation` inverts a symmetric matrix, ``M_i``, for a radial
     kernel; measured ``6e-16`` of the diagonal on a droplet of 20k particles): its direct solve
-    then takes the band's Cholesky factor, a quarter of SuperLU's time there."""
+    then takes the band's Cholesky factor, about a third of SuperLU's time from 5k particles
+    (benchmarks/README.md)."""
     A = sp.csr_matrix(A)
     asymmetry = (A - A.T).tocsr()
     if asymmetry.nnz == 0:
